@@ -1,0 +1,1 @@
+foothold_add_gtest(test_lcmtypes_fingerprints SOURCES test_fingerprints.cpp LIBS foothold_lcmtypes)
