@@ -1,6 +1,7 @@
 # Tests: one GoogleTest executable per module, run through CTest.
 #
 # foothold_add_gtest(NAME SOURCES a.cpp ... LIBS lib ... [NETNS] [TIMEOUT s] [LABELS l ...])
+#   Test sources can include "process.hpp" (tests/support/) to run real executables.
 #   NETNS runs the test inside a private network namespace (scripts/netns-run): lo up,
 #   multicast routed on lo, LCM_DEFAULT_URL with ttl=0. Every test that opens LCM uses it,
 #   so no test traffic ever leaves the machine.
@@ -12,6 +13,7 @@ function(foothold_add_gtest name)
   cmake_parse_arguments(T "NETNS" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support")
   target_compile_definitions(${name} PRIVATE
     FOOTHOLD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     FOOTHOLD_BINARY_DIR="${CMAKE_BINARY_DIR}"

@@ -74,7 +74,7 @@ void write(Level level, const std::string& message) {
   gettimeofday(&now, nullptr);
   std::tm utc{};
   gmtime_r(&now.tv_sec, &utc);
-  char stamp[32];
+  char stamp[64];
   std::snprintf(stamp, sizeof stamp, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", utc.tm_year + 1900,
                 utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec,
                 static_cast<int>(now.tv_usec / 1000));

@@ -1,0 +1,20 @@
+# task-executor parameters. Sequences live in config/tasks/*.yaml.
+goal_tolerance_m: 0.3          # the walk is done when the stance frame is this close to the goal
+
+planning:                      # how regions become a footstep-plan request
+  foot_length_m: 0.25          # Atlas sole
+  foot_width_m: 0.15
+  yaw_window_rad: 0.4          # IRIS regions hold the whole foot for yaw within this of the heading
+  max_slope_deg: 25.0          # steeper regions are left out (atlas-sim falls on them)
+  min_region_area_m2: 0.02
+  carrot_distance_m: 1.0       # thesis Algorithm 3: the navigation goal 1 m ahead
+  max_num_steps: 6             # short horizon: only the first steps of each plan normally run
+  step_height_m: 0.10
+  max_step_distance_m: 0.60    # commit check between consecutive foot centres
+  max_step_dz_m: 0.26
+
+walking:
+  commit_margin_s: 0.05        # commit at least this long before the swing foot lands
+  standing_deadline_s: 2.0     # re-plan budget while standing
+  standing_retry_s: 0.5        # standing short of the goal with nothing in flight: re-plan after
+  timeout_s: 900.0

@@ -1,0 +1,68 @@
+// Turning perception into a footstep-plan request: planar regions -> IRIS regions in
+// (x, y, yaw) shrunk for the foot, the carrot-on-a-stick goal, the request itself, and the
+// checks a plan must pass before it is committed.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <drc/footstep_plan_request_t.hpp>
+#include <drc/footstep_plan_t.hpp>
+#include <drc/iris_region_t.hpp>
+#include <foothold/planar_region_list_t.hpp>
+
+#include <string>
+#include <vector>
+
+#include "foothold/task_executor/stack.hpp"
+
+namespace foothold::task_executor {
+
+struct PlanningOptions {
+  double foot_length_m = 0.25;       // Atlas sole, along the foot's x
+  double foot_width_m = 0.15;        // along the foot's y
+  double yaw_window_rad = 0.4;       // regions are valid for yaw within this of the heading
+  double max_slope_deg = 25.0;       // steeper regions are not walkable (atlas-sim falls)
+  double min_region_area_m2 = 0.02;  // smaller pieces cannot hold a foot anyway
+  double carrot_distance_m = 1.0;    // navigation goal this far ahead (thesis Algorithm 3)
+  int max_num_steps = 6;             // short horizon: only the first steps normally run
+  int min_num_steps = 1;
+  double nom_step_width_m = 0.26;
+  double min_step_width_m = 0.18;
+  double max_step_width_m = 0.38;
+  double nom_forward_step_m = 0.25;
+  double max_forward_step_m = 0.35;
+  double nom_upward_step_m = 0.25;
+  double nom_downward_step_m = 0.25;
+  double step_height_m = 0.10;       // swing apex above the higher foothold
+  // Commit checks, a last line of defence after the planner's own validation.
+  double max_step_distance_m = 0.60;  // between consecutive foot centres (either foot)
+  double max_step_dz_m = 0.26;
+};
+
+/// IRIS regions for the walkable convex pieces (or hulls) of `regions`: each is
+/// A [x y yaw]^T <= b such that a foot centred at (x, y) with that yaw lies wholly inside the
+/// piece (projected on xy), for yaw within yaw_window_rad of heading_rad. Pieces too steep,
+/// too small or too narrow for the foot are left out.
+std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
+                                                  double heading_rad, const PlanningOptions& options);
+
+/// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
+/// itself when closer), facing along that direction; z from the stance.
+Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
+                              double distance_m);
+
+/// A request from `start` to `goal_W` over `iris_regions`. The two start feet travel in
+/// existing_steps (left, then right, in contact); `lead_right` picks the first foot to move
+/// (-1 lets the planner choose). utime identifies the request.
+drc::footstep_plan_request_t make_plan_request(const Stance& start, int lead_right,
+                                               const Eigen::Isometry3d& goal_W,
+                                               std::vector<drc::iris_region_t> iris_regions,
+                                               const PlanningOptions& options, int64_t utime);
+
+/// Checks a plan before it is committed: steps finite, alternating, the first one for
+/// `first_right` (-1: either), each within reach of the previous foothold. Returns an empty
+/// string when valid, else the reason in plain words.
+std::string check_plan(const drc::footstep_plan_t& plan, const Stance& start, int first_right,
+                       const PlanningOptions& options);
+
+}  // namespace foothold::task_executor

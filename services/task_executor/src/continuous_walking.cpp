@@ -1,0 +1,179 @@
+#include "foothold/task_executor/continuous_walking.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "foothold/common/geometry.hpp"
+#include "foothold/common/time.hpp"
+#include "foothold/task_executor/stack.hpp"
+
+namespace foothold::task_executor {
+
+using Outcome = foothold::replan_latency_t;
+
+double StageStats::percentile(const std::vector<double>& values, double p) const {
+  if (values.empty()) return 0.0;
+  std::vector<double> sorted = values;
+  std::sort(sorted.begin(), sorted.end());
+  const double rank = p / 100.0 * static_cast<double>(sorted.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
+  const std::size_t hi = std::min(sorted.size() - 1, lo + 1);
+  return sorted[lo] + (rank - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+ContinuousWalkTask::ContinuousWalkTask(std::string name, Eigen::Vector2d goal_xy, double goal_tolerance_m,
+                                       PlanningOptions planning, WalkingOptions walking)
+    : Task(std::move(name), "continuous_walk"),
+      goal_xy_(goal_xy),
+      goal_tolerance_m_(goal_tolerance_m),
+      planning_(planning),
+      walking_(walking) {}
+
+void ContinuousWalkTask::start(Stack& stack) {
+  phase_ = Phase::kWaitTrigger;
+  start_utime_ = stack.now_utime();
+  last_attempt_utime_ = 0;
+  consecutive_failures_ = 0;
+  stack.say("continuous walking toward (" + std::to_string(goal_xy_.x()) + ", " + std::to_string(goal_xy_.y()) + ")");
+}
+
+void ContinuousWalkTask::cancel(Stack& stack) { phase_ = Phase::kWaitTrigger; }
+
+bool ContinuousWalkTask::at_goal(const Stance& stance) const {
+  return (stance.frame_W().translation().head<2>() - goal_xy_).norm() <= goal_tolerance_m_;
+}
+
+TaskResult ContinuousWalkTask::tick(Stack& stack) {
+  const int64_t now = stack.now_utime();
+  if (utime_to_s(now - start_utime_) > walking_.timeout_s) {
+    return TaskResult::failed("the goal was not reached within " + std::to_string(walking_.timeout_s) + " s");
+  }
+  if (consecutive_failures_ > walking_.max_consecutive_failures) {
+    consecutive_failures_ = 0;
+    return TaskResult::failed("standing still: " + std::to_string(walking_.max_consecutive_failures) +
+                              " re-plans in a row failed (last: " + record_.detail + ")");
+  }
+
+  switch (phase_) {
+    case Phase::kWaitTrigger: {
+      const auto event = stack.latest_stance_event();
+      if (!event) return TaskResult::running();
+      const auto status = stack.plan_status();
+      const bool executing = status && status->execution_status == drc::plan_status_t::EXECUTING;
+      if (event->standing) {
+        if (at_goal(event->expected) && !executing) {
+          return TaskResult::succeeded("reached the goal: " + std::to_string(replans_) + " re-plans, " +
+                                       std::to_string(missed_) + " missed");
+        }
+        const bool retry_due = utime_to_s(now - last_attempt_utime_) >= walking_.standing_retry_s;
+        if (!executing && retry_due) trigger(stack, *event);
+      } else if (event->utime > last_event_utime_) {
+        last_event_utime_ = event->utime;
+        // Near the goal the queued plan already ends there: let it finish.
+        if (!at_goal(event->expected)) trigger(stack, *event);
+      }
+      return TaskResult::running();
+    }
+    case Phase::kWaitRegions: {
+      if (auto regions = stack.take_regions(segmentation_request_)) {
+        on_regions(stack, *regions);
+      } else if (now > record_.deadline_utime) {
+        finish_replan(stack, Outcome::OUTCOME_MISSED_DEADLINE, "segmentation did not answer in time");
+      }
+      return TaskResult::running();
+    }
+    case Phase::kWaitPlan: {
+      if (auto reply = stack.take_plan(plan_request_utime_)) {
+        on_plan(stack, *reply);
+      } else if (now > record_.deadline_utime) {
+        finish_replan(stack, Outcome::OUTCOME_MISSED_DEADLINE, "the planner did not answer in time");
+      }
+      return TaskResult::running();
+    }
+  }
+  return TaskResult::running();
+}
+
+void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
+  const int64_t now = stack.now_utime();
+  event_ = event;
+  last_event_utime_ = std::max(last_event_utime_, event.utime);
+  last_attempt_utime_ = now;
+  record_ = foothold::replan_latency_t{};
+  record_.replan_id = ++replans_;
+  record_.for_step_index = event.standing ? -1 : event.swing_step_index;
+  record_.liftoff_utime = event.standing ? now : event.utime;
+  record_.deadline_utime =
+      event.standing ? now + s_to_utime(walking_.standing_deadline_s)
+                     : event.utime + s_to_utime(event.swing_duration_s - walking_.commit_margin_s);
+  segmentation_request_ = stack.request_segmentation(event.expected.frame_W());
+  record_.snapshot_utime = stack.now_utime();
+  phase_ = Phase::kWaitRegions;
+}
+
+void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_list_t& regions) {
+  record_.regions_utime = stack.now_utime();
+  record_.n_regions = regions.n_regions;
+  stack.regions = regions;
+  const Eigen::Isometry3d stance_W = event_.expected.frame_W();
+  const Eigen::Isometry3d goal_W = carrot_goal(stance_W, goal_xy_, planning_.carrot_distance_m);
+  auto iris = make_iris_regions(regions, yaw_of(goal_W.linear()), planning_);
+  if (iris.empty()) {
+    finish_replan(stack, Outcome::OUTCOME_NO_REGIONS,
+                  "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
+    return;
+  }
+  const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
+  plan_request_utime_ = stack.now_utime();
+  stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), planning_,
+                                       plan_request_utime_));
+  phase_ = Phase::kWaitPlan;
+}
+
+void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
+  const int64_t now = stack.now_utime();
+  record_.plan_utime = now;
+  const auto status = reply.status.status;
+  if (status == foothold::footstep_plan_status_t::STATUS_INFEASIBLE ||
+      status == foothold::footstep_plan_status_t::STATUS_TIMEOUT || reply.plan.num_steps == 0) {
+    finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: " + reply.status.message);
+    return;
+  }
+  const int first_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
+  const std::string problem = check_plan(reply.plan, event_.expected, first_right, planning_);
+  if (!problem.empty()) {
+    finish_replan(stack, Outcome::OUTCOME_INVALID_PLAN, "plan rejected: " + problem);
+    return;
+  }
+  if (now > record_.deadline_utime) {
+    finish_replan(stack, Outcome::OUTCOME_MISSED_DEADLINE, "the plan arrived after the swing foot landed");
+    return;
+  }
+  stack.commit_plan(reply.plan);
+  record_.commit_utime = stack.now_utime();
+  record_.n_steps = reply.plan.num_steps;
+  finish_replan(stack, Outcome::OUTCOME_COMMITTED, "committed " + std::to_string(reply.plan.num_steps) + " steps");
+}
+
+void ContinuousWalkTask::finish_replan(Stack& stack, int8_t outcome, const std::string& detail) {
+  record_.utime = stack.now_utime();
+  record_.outcome = outcome;
+  record_.detail = detail;
+  stack.publish_latency(record_);
+  if (outcome == Outcome::OUTCOME_MISSED_DEADLINE) ++missed_;
+  if (outcome == Outcome::OUTCOME_COMMITTED) {
+    consecutive_failures_ = 0;
+    const auto ms = [](int64_t a, int64_t b) { return utime_to_s(b - a) * 1e3; };
+    stats_.liftoff_to_snapshot.push_back(ms(record_.liftoff_utime, record_.snapshot_utime));
+    stats_.snapshot_to_regions.push_back(ms(record_.snapshot_utime, record_.regions_utime));
+    stats_.regions_to_plan.push_back(ms(record_.regions_utime, record_.plan_utime));
+    stats_.plan_to_commit.push_back(ms(record_.plan_utime, record_.commit_utime));
+    stats_.total.push_back(ms(record_.liftoff_utime, record_.commit_utime));
+  } else {
+    if (event_.standing) ++consecutive_failures_;
+    stack.say("re-plan " + std::to_string(record_.replan_id) + ": " + detail + "; the queued plan continues");
+  }
+  phase_ = Phase::kWaitTrigger;
+}
+
+}  // namespace foothold::task_executor

@@ -1,0 +1,236 @@
+#include "foothold/task_executor/planning.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "foothold/common/geometry.hpp"
+
+namespace foothold::task_executor {
+
+Eigen::Isometry3d Stance::frame_W() const {
+  const Eigen::Vector3d origin = 0.5 * (left_W.translation() + right_W.translation());
+  const double yaw_l = yaw_of(left_W.linear());
+  const double yaw_r = yaw_of(right_W.linear());
+  const double yaw = yaw_l + 0.5 * wrap_angle(yaw_r - yaw_l);
+  return make_isometry(origin.x(), origin.y(), origin.z(), 0, 0, yaw);
+}
+
+namespace {
+
+// Half-extent of the foot rectangle along unit direction a (2D), for foot yaw `yaw`.
+double foot_support(const Eigen::Vector2d& a, double yaw, double half_length, double half_width) {
+  const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw));
+  const Eigen::Vector2d v(-std::sin(yaw), std::cos(yaw));
+  return half_length * std::abs(a.dot(u)) + half_width * std::abs(a.dot(v));
+}
+
+// Largest support over the yaw window. The support is a sum of |cos| terms whose maxima sit
+// at the window ends or where the foot's diagonal aligns with a; dense sampling with a 1 mm
+// margin covers the latter.
+double max_foot_support(const Eigen::Vector2d& a, double yaw_lo, double yaw_hi, double half_length,
+                        double half_width) {
+  constexpr int kSamples = 64;
+  double best = 0.0;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double yaw = yaw_lo + (yaw_hi - yaw_lo) * i / kSamples;
+    best = std::max(best, foot_support(a, yaw, half_length, half_width));
+  }
+  return best + 0.001;
+}
+
+double polygon_area_xy(const std::vector<Eigen::Vector2d>& poly) {
+  double area = 0.0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& p = poly[i];
+    const auto& q = poly[(i + 1) % poly.size()];
+    area += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * area;
+}
+
+void add_region(const std::vector<std::vector<float>>& vertices, const double normal[3], double offset,
+                double heading_rad, const PlanningOptions& options, std::vector<drc::iris_region_t>* out) {
+  if (vertices.size() < 3) return;
+  std::vector<Eigen::Vector2d> poly;
+  poly.reserve(vertices.size());
+  for (const auto& v : vertices) {
+    if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1])) return;
+    poly.emplace_back(v[0], v[1]);
+  }
+  double area = polygon_area_xy(poly);
+  if (area < 0) {  // accept clockwise input too
+    std::reverse(poly.begin(), poly.end());
+    area = -area;
+  }
+  if (area < options.min_region_area_m2) return;
+
+  const double yaw_lo = heading_rad - options.yaw_window_rad;
+  const double yaw_hi = heading_rad + options.yaw_window_rad;
+  const double half_length = 0.5 * options.foot_length_m;
+  const double half_width = 0.5 * options.foot_width_m;
+
+  std::vector<Eigen::Vector3d> rows;  // (a_x, a_y, b)
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
+    if (edge.norm() < 1e-6) continue;
+    const Eigen::Vector2d a = Eigen::Vector2d(edge.y(), -edge.x()).normalized();  // outward (CCW)
+    const double b = a.dot(poly[i]) - max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width);
+    rows.emplace_back(a.x(), a.y(), b);
+  }
+  // The shrunk region must still hold a foot centre: test the area-weighted centroid.
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& p : poly) centroid += p;
+  centroid /= static_cast<double>(poly.size());
+  for (const auto& row : rows) {
+    if (row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
+  }
+
+  const int m = static_cast<int>(rows.size()) + 2;
+  drc::iris_region_t region{};
+  region.utime = 0;
+  region.lin_con.m = m;
+  region.lin_con.n = 3;
+  region.lin_con.m_times_n = 3 * m;
+  region.lin_con.A.assign(3 * m, 0.0);
+  region.lin_con.b.assign(m, 0.0);
+  auto A = [&](int row, int col) -> double& { return region.lin_con.A[col * m + row]; };  // column-major
+  for (int r = 0; r < static_cast<int>(rows.size()); ++r) {
+    A(r, 0) = rows[r].x();
+    A(r, 1) = rows[r].y();
+    region.lin_con.b[r] = rows[r].z();
+  }
+  A(m - 2, 2) = 1.0;
+  region.lin_con.b[m - 2] = yaw_hi;
+  A(m - 1, 2) = -1.0;
+  region.lin_con.b[m - 1] = -yaw_lo;
+
+  // Seed pose: on the plane above the centroid, z axis along the plane normal.
+  const Eigen::Vector3d n = Eigen::Vector3d(normal[0], normal[1], normal[2]).normalized();
+  const double z = -(offset + n.x() * centroid.x() + n.y() * centroid.y()) / n.z();
+  Eigen::Vector3d x_axis = Eigen::Vector3d::UnitX() - n.x() * n;
+  if (x_axis.norm() < 1e-6) x_axis = Eigen::Vector3d::UnitY() - n.y() * n;
+  x_axis.normalize();
+  Eigen::Isometry3d seed = Eigen::Isometry3d::Identity();
+  seed.linear().col(0) = x_axis;
+  seed.linear().col(1) = n.cross(x_axis);
+  seed.linear().col(2) = n;
+  seed.translation() = Eigen::Vector3d(centroid.x(), centroid.y(), z);
+  region.seed_pose = to_position_3d(seed);
+  out->push_back(region);
+}
+
+}  // namespace
+
+std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
+                                                  double heading_rad, const PlanningOptions& options) {
+  std::vector<drc::iris_region_t> out;
+  const double min_nz = std::cos(options.max_slope_deg * M_PI / 180.0);
+  for (const auto& region : regions.regions) {
+    const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
+    if (!n.allFinite() || n.norm() < 0.5 || n.z() / n.norm() < min_nz) continue;
+    if (region.n_convex_pieces > 0) {
+      for (const auto& piece : region.convex_pieces) {
+        add_region(piece.vertices, region.normal, region.offset, heading_rad, options, &out);
+      }
+    } else {
+      add_region(region.hull, region.normal, region.offset, heading_rad, options, &out);
+    }
+  }
+  return out;
+}
+
+Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
+                              double distance_m) {
+  const Eigen::Vector2d here = stance_W.translation().head<2>();
+  Eigen::Vector2d to_goal = goal_xy - here;
+  const double remaining = to_goal.norm();
+  const double yaw = remaining > 1e-6 ? std::atan2(to_goal.y(), to_goal.x()) : yaw_of(stance_W.linear());
+  const Eigen::Vector2d target = remaining <= distance_m ? goal_xy : Eigen::Vector2d(here + to_goal / remaining * distance_m);
+  return make_isometry(target.x(), target.y(), stance_W.translation().z(), 0, 0, yaw);
+}
+
+namespace {
+
+drc::footstep_t make_foot(const Eigen::Isometry3d& X_WF, bool right, int id, const PlanningOptions& options) {
+  drc::footstep_t step{};
+  step.pos = to_position_3d(X_WF);
+  step.id = id;
+  step.is_right_foot = right;
+  step.is_in_contact = true;
+  step.num_terrain_pts = 0;
+  step.params.step_height = static_cast<float>(options.step_height_m);
+  return step;
+}
+
+}  // namespace
+
+drc::footstep_plan_request_t make_plan_request(const Stance& start, int lead_right,
+                                               const Eigen::Isometry3d& goal_W,
+                                               std::vector<drc::iris_region_t> iris_regions,
+                                               const PlanningOptions& options, int64_t utime) {
+  drc::footstep_plan_request_t request{};
+  request.utime = utime;
+  const Eigen::Isometry3d stance = start.frame_W();
+  request.initial_state.utime = utime;
+  request.initial_state.pose = to_position_3d(stance);
+  request.initial_state.num_joints = 0;
+  request.goal_pos = to_position_3d(goal_W);
+  request.num_goal_steps = 0;
+  request.num_existing_steps = 2;
+  request.existing_steps = {make_foot(start.left_W, false, 0, options), make_foot(start.right_W, true, 1, options)};
+  request.num_iris_regions = static_cast<int32_t>(iris_regions.size());
+  request.iris_regions = std::move(iris_regions);
+  auto& p = request.params;
+  p.utime = utime;
+  p.max_num_steps = options.max_num_steps;
+  p.min_num_steps = options.min_num_steps;
+  p.min_step_width = static_cast<float>(options.min_step_width_m);
+  p.nom_step_width = static_cast<float>(options.nom_step_width_m);
+  p.max_step_width = static_cast<float>(options.max_step_width_m);
+  p.nom_forward_step = static_cast<float>(options.nom_forward_step_m);
+  p.max_forward_step = static_cast<float>(options.max_forward_step_m);
+  p.nom_upward_step = static_cast<float>(options.nom_upward_step_m);
+  p.nom_downward_step = static_cast<float>(options.nom_downward_step_m);
+  p.leading_foot = lead_right < 0 ? drc::footstep_plan_params_t::LEAD_AUTO
+                                  : (lead_right ? drc::footstep_plan_params_t::LEAD_RIGHT
+                                                : drc::footstep_plan_params_t::LEAD_LEFT);
+  request.default_step_params.step_height = static_cast<float>(options.step_height_m);
+  return request;
+}
+
+std::string check_plan(const drc::footstep_plan_t& plan, const Stance& start, int first_right,
+                       const PlanningOptions& options) {
+  if (plan.num_steps <= 0 || plan.footsteps.empty()) return "the plan has no steps";
+  if (static_cast<int>(plan.footsteps.size()) != plan.num_steps) return "num_steps disagrees with the steps sent";
+  Eigen::Isometry3d last[2] = {start.left_W, start.right_W};
+  int previous_right = -1;
+  for (std::size_t i = 0; i < plan.footsteps.size(); ++i) {
+    const auto& step = plan.footsteps[i];
+    const Eigen::Isometry3d X = to_isometry(step.pos);
+    const double values[7] = {step.pos.translation.x, step.pos.translation.y, step.pos.translation.z,
+                              step.pos.rotation.w, step.pos.rotation.x, step.pos.rotation.y, step.pos.rotation.z};
+    for (double v : values) {
+      if (!std::isfinite(v)) return "step " + std::to_string(i) + " is not finite";
+    }
+    const int right = step.is_right_foot ? 1 : 0;
+    if (i == 0 && first_right >= 0 && right != first_right) {
+      return std::string("the first step is for the ") + (right ? "right" : "left") +
+             " foot, but that foot is in swing";
+    }
+    if (previous_right >= 0 && right == previous_right) return "steps " + std::to_string(i - 1) + " and " + std::to_string(i) + " are for the same foot";
+    const Eigen::Isometry3d& other = last[1 - right];
+    const Eigen::Vector3d delta = X.translation() - other.translation();
+    if (delta.head<2>().norm() > options.max_step_distance_m) {
+      return "step " + std::to_string(i) + " is " + std::to_string(delta.head<2>().norm()) + " m from the other foot";
+    }
+    if (std::abs(delta.z()) > options.max_step_dz_m) {
+      return "step " + std::to_string(i) + " changes height by " + std::to_string(delta.z()) + " m";
+    }
+    last[right] = X;
+    previous_right = right;
+  }
+  return "";
+}
+
+}  // namespace foothold::task_executor

@@ -1,0 +1,128 @@
+#include <gtest/gtest.h>
+
+#include "fake_stack.hpp"
+#include "foothold/common/geometry.hpp"
+#include "foothold/task_executor/continuous_walking.hpp"
+
+namespace foothold::task_executor {
+namespace {
+
+using testing::FakeStack;
+
+Stance stance_at(double x) {
+  Stance s;
+  s.left_W = make_isometry(x, 0.13, 0, 0, 0, 0);
+  s.right_W = make_isometry(x, -0.13, 0, 0, 0, 0);
+  return s;
+}
+
+foothold::planar_region_list_t flat_ground() {
+  foothold::planar_region_list_t list{};
+  foothold::planar_region_t r{};
+  r.normal[2] = 1.0;
+  r.n_hull = 4;
+  r.hull = {{-1, -2, 0}, {5, -2, 0}, {5, 2, 0}, {-1, 2, 0}};
+  list.regions = {r};
+  list.n_regions = 1;
+  return list;
+}
+
+PlanReply two_step_plan(double x, bool first_right) {
+  PlanReply reply{};
+  reply.status.status = foothold::footstep_plan_status_t::STATUS_OPTIMAL;
+  reply.status.num_steps = 2;
+  for (int i = 0; i < 2; ++i) {
+    const bool right = (i == 0) == first_right;
+    drc::footstep_t s{};
+    s.pos = to_position_3d(make_isometry(x + 0.25 * (i + 1), right ? -0.13 : 0.13, 0, 0, 0, 0));
+    s.is_right_foot = right;
+    reply.plan.footsteps.push_back(s);
+  }
+  reply.plan.num_steps = 2;
+  return reply;
+}
+
+void tick(ContinuousWalkTask& task, FakeStack& stack, int n = 1) {
+  for (int i = 0; i < n; ++i) {
+    EXPECT_EQ(task.tick(stack).kind, TaskResult::Kind::kRunning);
+    stack.now += 10'000;
+  }
+}
+
+TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  tick(task, stack);  // nothing known about the robot yet
+  EXPECT_EQ(stack.segmentation_requests, 0);
+
+  // Standing at the start: the first plan.
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  ASSERT_EQ(stack.segmentation_requests, 1);
+  stack.regions_by_id[1] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 1u);
+  const auto& request = stack.plan_requests[0];
+  EXPECT_EQ(request.params.leading_foot, drc::footstep_plan_params_t::LEAD_AUTO);
+  EXPECT_NEAR(request.goal_pos.translation.x, 1.0, 1e-9);  // the carrot, 1 m ahead
+  stack.replies[request.utime] = two_step_plan(0.0, false);
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 1u);
+  ASSERT_EQ(stack.latencies.size(), 1u);
+  EXPECT_EQ(stack.latencies[0].outcome, foothold::replan_latency_t::OUTCOME_COMMITTED);
+  EXPECT_GT(stack.latencies[0].commit_utime, stack.latencies[0].liftoff_utime);
+
+  // Lift-off of the right foot (0.6 s swing): the re-plan must lead with the left foot.
+  drc::plan_status_t executing{};
+  executing.execution_status = drc::plan_status_t::EXECUTING;
+  stack.status = executing;
+  stack.event = StanceEvent{stack.now, stance_at(0.25), false, true, 1, 0.6};
+  tick(task, stack);
+  ASSERT_EQ(stack.segmentation_requests, 2);
+  stack.regions_by_id[2] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 2u);
+  EXPECT_EQ(stack.plan_requests[1].params.leading_foot, drc::footstep_plan_params_t::LEAD_LEFT);
+  // The planner answers with a plan for the wrong foot: rejected, nothing committed.
+  stack.replies[stack.plan_requests[1].utime] = two_step_plan(0.25, true);
+  tick(task, stack);
+  EXPECT_EQ(stack.committed.size(), 1u);
+  EXPECT_EQ(stack.latencies.back().outcome, foothold::replan_latency_t::OUTCOME_INVALID_PLAN);
+
+  // Next lift-off: the planner never answers before the foot lands: a missed re-plan, and
+  // the queued plan is left to run.
+  stack.event = StanceEvent{stack.now, stance_at(0.5), false, false, 2, 0.6};
+  tick(task, stack);
+  stack.regions_by_id[3] = flat_ground();
+  tick(task, stack, 70);  // 0.7 s
+  EXPECT_EQ(stack.committed.size(), 1u);
+  EXPECT_EQ(stack.latencies.back().outcome, foothold::replan_latency_t::OUTCOME_MISSED_DEADLINE);
+  EXPECT_EQ(task.missed_replans(), 1);
+
+  // Standing at the goal with the plan finished: done.
+  drc::plan_status_t finished{};
+  finished.execution_status = drc::plan_status_t::FINISHED;
+  stack.status = finished;
+  stack.event = StanceEvent{stack.now, stance_at(2.9), true, false, -1, 0.0};
+  const TaskResult result = task.tick(stack);
+  EXPECT_EQ(result.kind, TaskResult::Kind::kSucceeded) << result.message;
+  EXPECT_EQ(task.stats().total.size(), 1u);
+}
+
+TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.regions_by_id[1] = foothold::planar_region_list_t{};  // segmentation found nothing
+  tick(task, stack);
+  EXPECT_TRUE(stack.plan_requests.empty());
+  EXPECT_EQ(stack.latencies.back().outcome, foothold::replan_latency_t::OUTCOME_NO_REGIONS);
+  tick(task, stack, 60);  // 0.6 s later it tries again
+  EXPECT_EQ(stack.segmentation_requests, 2);
+}
+
+}  // namespace
+}  // namespace foothold::task_executor

@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "foothold/common/geometry.hpp"
+#include "foothold/task_executor/planning.hpp"
+
+namespace foothold::task_executor {
+namespace {
+
+foothold::planar_region_t square_region(int id, double x0, double y0, double x1, double y1, double z,
+                                        Eigen::Vector3d normal = Eigen::Vector3d::UnitZ()) {
+  foothold::planar_region_t r{};
+  r.id = id;
+  normal.normalize();
+  for (int i = 0; i < 3; ++i) r.normal[i] = normal[i];
+  r.offset = -normal.z() * z;
+  r.n_hull = 4;
+  r.hull = {{float(x0), float(y0), float(z)}, {float(x1), float(y0), float(z)},
+            {float(x1), float(y1), float(z)}, {float(x0), float(y1), float(z)}};
+  r.n_outline = 0;
+  r.n_convex_pieces = 0;
+  return r;
+}
+
+foothold::planar_region_list_t list_of(std::vector<foothold::planar_region_t> regions) {
+  foothold::planar_region_list_t list{};
+  list.n_regions = static_cast<int32_t>(regions.size());
+  list.regions = std::move(regions);
+  return list;
+}
+
+bool satisfies(const drc::iris_region_t& r, const Eigen::Vector3d& q) {
+  const int m = r.lin_con.m;
+  for (int row = 0; row < m; ++row) {
+    double lhs = 0;
+    for (int col = 0; col < 3; ++col) lhs += r.lin_con.A[col * m + row] * q[col];
+    if (lhs > r.lin_con.b[row] + 1e-12) return false;
+  }
+  return true;
+}
+
+TEST(IrisRegions, EveryFootInsideTheRegionFitsOnTheBlock) {
+  // A cinder block top, 0.40 x 0.39 m, at 0.14 m.
+  const auto list = list_of({square_region(0, 1.0, -0.2, 1.4, 0.19, 0.14)});
+  PlanningOptions options;
+  const auto iris = make_iris_regions(list, 0.1, options);
+  ASSERT_EQ(iris.size(), 1u);
+  EXPECT_NEAR(iris[0].seed_pose.translation.z, 0.14, 1e-6);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> ux(0.9, 1.5), uy(-0.3, 0.3), uyaw(-0.5, 0.7);
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d q(ux(rng), uy(rng), uyaw(rng));
+    if (!satisfies(iris[0], q)) continue;
+    ++inside;
+    const Eigen::Rotation2Dd R(q.z());
+    for (double sx : {-1.0, 1.0}) {
+      for (double sy : {-1.0, 1.0}) {
+        const Eigen::Vector2d corner = q.head<2>() + R * Eigen::Vector2d(sx * 0.125, sy * 0.075);
+        EXPECT_GE(corner.x(), 1.0 - 1e-9);
+        EXPECT_LE(corner.x(), 1.4 + 1e-9);
+        EXPECT_GE(corner.y(), -0.2 - 1e-9);
+        EXPECT_LE(corner.y(), 0.19 + 1e-9);
+      }
+    }
+  }
+  EXPECT_GT(inside, 100);  // the region is not empty
+}
+
+TEST(IrisRegions, SteepSmallAndNarrowPiecesAreLeftOut) {
+  PlanningOptions options;
+  const auto steep = square_region(0, 0, 0, 1, 1, 0, Eigen::Vector3d(std::sin(0.6), 0, std::cos(0.6)));
+  const auto small = square_region(1, 0, 0, 0.1, 0.1, 0);
+  const auto narrow = square_region(2, 0, 0, 2.0, 0.12, 0);  // a crack: no foot fits across
+  const auto tilted_ok = square_region(3, 0, 0, 1, 1, 0, Eigen::Vector3d(std::sin(0.26), 0, std::cos(0.26)));
+  EXPECT_TRUE(make_iris_regions(list_of({steep, small, narrow}), 0.0, options).empty());
+  EXPECT_EQ(make_iris_regions(list_of({tilted_ok}), 0.0, options).size(), 1u);
+}
+
+TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {
+  const Eigen::Isometry3d stance = make_isometry(0, 0, 0.1, 0, 0, 0);
+  const Eigen::Isometry3d far = carrot_goal(stance, {3.0, 3.0}, 1.0);
+  EXPECT_NEAR(far.translation().head<2>().norm(), 1.0, 1e-12);
+  EXPECT_NEAR(yaw_of(far.linear()), M_PI / 4, 1e-12);
+  EXPECT_NEAR(far.translation().z(), 0.1, 1e-12);
+  const Eigen::Isometry3d near = carrot_goal(stance, {0.5, 0.0}, 1.0);
+  EXPECT_NEAR(near.translation().x(), 0.5, 1e-12);
+}
+
+drc::footstep_t step(double x, double y, bool right) {
+  drc::footstep_t s{};
+  s.pos = to_position_3d(make_isometry(x, y, 0, 0, 0, 0));
+  s.is_right_foot = right;
+  return s;
+}
+
+TEST(Planning, CheckPlanCatchesBadPlans) {
+  Stance start;
+  start.left_W = make_isometry(0, 0.13, 0, 0, 0, 0);
+  start.right_W = make_isometry(0, -0.13, 0, 0, 0, 0);
+  PlanningOptions options;
+  drc::footstep_plan_t plan{};
+  plan.footsteps = {step(0.25, 0.13, false), step(0.5, -0.13, true)};
+  plan.num_steps = 2;
+  EXPECT_EQ(check_plan(plan, start, -1, options), "");
+  EXPECT_EQ(check_plan(plan, start, 0, options), "");
+  EXPECT_NE(check_plan(plan, start, 1, options).find("in swing"), std::string::npos);
+  plan.footsteps[1].is_right_foot = false;
+  EXPECT_NE(check_plan(plan, start, -1, options).find("same foot"), std::string::npos);
+  plan.footsteps[1] = step(1.5, -0.13, true);
+  EXPECT_NE(check_plan(plan, start, -1, options).find("from the other foot"), std::string::npos);
+  plan.footsteps[1] = step(0.5, -0.13, true);
+  plan.footsteps[1].pos.translation.x = std::nan("");
+  EXPECT_NE(check_plan(plan, start, -1, options).find("not finite"), std::string::npos);
+  plan.num_steps = 0;
+  EXPECT_NE(check_plan(plan, start, -1, options).find("no steps"), std::string::npos);
+}
+
+TEST(Planning, RequestCarriesStartFeetRegionsAndLead) {
+  Stance start;
+  start.left_W = make_isometry(0, 0.13, 0, 0, 0, 0);
+  start.right_W = make_isometry(0, -0.13, 0, 0, 0, 0);
+  PlanningOptions options;
+  auto iris = make_iris_regions(list_of({square_region(0, -1, -1, 2, 1, 0)}), 0, options);
+  const auto request = make_plan_request(start, 1, make_isometry(1, 0, 0, 0, 0, 0), iris, options, 77);
+  EXPECT_EQ(request.utime, 77);
+  ASSERT_EQ(request.num_existing_steps, 2);
+  EXPECT_FALSE(request.existing_steps[0].is_right_foot);
+  EXPECT_TRUE(request.existing_steps[1].is_right_foot);
+  EXPECT_EQ(request.num_iris_regions, 1);
+  EXPECT_EQ(request.params.leading_foot, drc::footstep_plan_params_t::LEAD_RIGHT);
+  EXPECT_EQ(request.params.max_num_steps, options.max_num_steps);
+}
+
+}  // namespace
+}  // namespace foothold::task_executor
