@@ -1,0 +1,2 @@
+foothold_add_gtest(test_terrain_course SOURCES test_terrain_course.cpp LIBS foothold_common_terrain)
+foothold_add_gtest(test_terrain_courses SOURCES test_courses.cpp LIBS foothold_common_terrain)
