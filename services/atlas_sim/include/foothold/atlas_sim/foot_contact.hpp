@@ -1,0 +1,52 @@
+// Where a foot really lands on a terrain course, and whether its swing path is clear.
+// This is the simulator's physical truth: the planner never sees it.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include "foothold/common/terrain_course.hpp"
+
+namespace foothold::atlas_sim {
+
+/// The sole and the tolerances of the contact model.
+struct ContactOptions {
+  double sole_length_m = 0.25;      // along the sole's x (forward)
+  double sole_width_m = 0.15;       // along the sole's y
+  int samples_along = 11;           // sole sample grid used for support (>= 2 each way)
+  int samples_across = 7;
+  double foot_height_m = 0.08;      // height of the foot box swept along the swing path
+  double swing_clearance_m = 0.01;  // the swept box starts this far above the sole, so a foot
+                                    // resting on a face does not "collide" with it
+  double swing_shrink_m = 0.005;    // the swept box is this much smaller on each side
+  int swing_samples = 40;           // poses checked along one swing
+};
+
+/// The result of dropping a flat foot vertically onto the course.
+struct Landing {
+  bool found = false;               // something is under the sole at all
+  Eigen::Isometry3d X_WF = Eigen::Isometry3d::Identity();  // settled sole frame in world
+  int box = -1;                     // face landed on: box index (-1 ground) and face id
+  int face = -1;
+  double support_fraction = 0.0;    // fraction of the sole samples on that one face, 0..1
+  double slope_deg = 0.0;           // angle of that face's normal from +z
+};
+
+/// Drops a foot with sole centre (x, y) and heading yaw_rad from z_from down onto the course.
+/// It rests on the face of the highest point under the sole; its z axis becomes that face's
+/// normal and its x axis the heading projected onto the face. support_fraction counts only
+/// the samples on that face, so a foot half over an edge reports about 0.5.
+Landing settle_foot(const terrain::World& world, const ContactOptions& options, double x_m,
+                    double y_m, double yaw_rad, double z_from_m);
+
+/// The swing foot's sole pose at phase s in [0, 1]: it rises to apex_z_m in the first 30 %,
+/// moves across between 15 % and 85 %, and comes down in the last 30 %.
+Eigen::Isometry3d swing_pose(const Eigen::Isometry3d& X_W_start, const Eigen::Isometry3d& X_W_end,
+                             double apex_z_m, double s);
+
+/// The first swing phase s in (0, 1] at which the swept foot box overlaps a course box, or a
+/// negative value when the whole path is clear.
+double first_swing_collision(const terrain::World& world, const ContactOptions& options,
+                             const Eigen::Isometry3d& X_W_start, const Eigen::Isometry3d& X_W_end,
+                             double apex_z_m);
+
+}  // namespace foothold::atlas_sim
