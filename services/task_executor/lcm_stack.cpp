@@ -23,23 +23,26 @@ void require_finite_pose(const bot_core::position_3d_t& pose, const char* field)
   require_unit_quaternion(values + 3, field);
 }
 
+// atlas-bridge's NEXT_EXPECTED_DOUBLE_SUPPORT: [stance foot, landing of the step in swing]
+// with params.leading_foot = the foot the next plan must start with; while standing,
+// [left, right] with LEAD_AUTO.
 StanceEvent to_stance_event(const drc::footstep_plan_t& msg) {
   require_size(msg.footsteps.size(), static_cast<std::size_t>(std::max(0, msg.num_steps)), "footsteps");
   require(msg.num_steps == 2, "expected 2 footsteps (the next double support), got " + std::to_string(msg.num_steps));
   require(msg.footsteps[0].is_right_foot != msg.footsteps[1].is_right_foot, "both footsteps are for the same foot");
   StanceEvent event;
   event.utime = msg.utime;
-  event.standing = true;
   for (const auto& step : msg.footsteps) {
     require_finite_pose(step.pos, "footsteps[].pos");
     (step.is_right_foot ? event.expected.right_W : event.expected.left_W) = to_isometry(step.pos);
-    if (!step.is_in_contact) {
-      event.standing = false;
-      event.swing_is_right = step.is_right_foot;
-      event.swing_step_index = step.id;
-      event.swing_duration_s = step.params.bdi_step_duration;
-      require_in_range(event.swing_duration_s, 0.05, 60.0, "params.bdi_step_duration of the swing step");
-    }
+  }
+  event.standing = msg.params.leading_foot == drc::footstep_plan_params_t::LEAD_AUTO;
+  if (!event.standing) {
+    const auto& swing = msg.footsteps[1];
+    event.swing_is_right = swing.is_right_foot;
+    event.swing_step_index = swing.id;
+    event.swing_duration_s = swing.params.bdi_step_duration;
+    require_in_range(event.swing_duration_s, 0.05, 60.0, "footsteps[1].params.bdi_step_duration");
   }
   return event;
 }

@@ -3,6 +3,8 @@
 // Works from any machine on the LCM network. Non-interactive uses for scripts:
 //   task-panel --answer accept|reject      answer the next prompt, then exit
 //   task-panel --command pause|continue|step|reset|start --argument SEQUENCE
+//   task-panel --wait-finished [--timeout S]   exit 0 when the sequence finishes, 1 when the
+//                                               queue pauses on a failure, 3 on timeout
 #include <foothold/operator_prompt_t.hpp>
 #include <foothold/operator_response_t.hpp>
 #include <foothold/task_command_t.hpp>
@@ -28,6 +30,7 @@ const char* kUsage =
     "usage: task-panel                       interactive panel\n"
     "       task-panel --answer accept|reject [--timeout S]\n"
     "       task-panel --command pause|continue|step|reset|start [--argument SEQUENCE]\n"
+    "       task-panel --wait-finished [--timeout S]\n"
     "keys: a accept, r reject, p pause, c continue, s step, x reset, q quit\n";
 
 const char* kRed = "\033[31m";
@@ -149,11 +152,36 @@ int run_command(foothold::LcmNode& node, const std::string& name, const std::str
   return 0;
 }
 
+// Follows the queue until it finishes or stops on a failure; one line per change.
+int wait_finished(foothold::LcmNode& node, Panel& panel, double timeout_s) {
+  foothold::Stopwatch watch;
+  std::string last;
+  while (watch.elapsed_s() < timeout_s && node.spin_once(0.1)) {
+    if (!panel.status) continue;
+    const auto& s = *panel.status;
+    const std::string line = std::string(state_name(s.state)) + (s.has_current ? " " + s.current.name : "") +
+                             (s.pause_reason.empty() ? "" : ": " + s.pause_reason);
+    if (line != last) {
+      std::printf("task-panel: %s\n", line.c_str());
+      std::fflush(stdout);
+      last = line;
+    }
+    if (s.state == foothold::task_status_t::STATE_FINISHED) return 0;
+    if (s.state == foothold::task_status_t::STATE_PAUSED && !s.pause_reason.empty() &&
+        s.pause_reason != "paused by the operator" && s.pause_reason != "stepped one task") {
+      return 1;
+    }
+  }
+  if (foothold::LcmNode::signalled()) return 4;
+  std::printf("task-panel: the sequence did not finish within %.0f s\n", timeout_s);
+  return 3;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   foothold::log::set_program_name("task-panel");
-  const auto args = foothold::Args::parse_or_exit(argc, argv, {"--answer", "--command", "--argument", "--timeout"}, {}, kUsage);
+  const auto args = foothold::Args::parse_or_exit(argc, argv, {"--answer", "--command", "--argument", "--timeout"}, {"--wait-finished"}, kUsage);
   foothold::LcmNode node;
   Panel panel;
   node.subscribe<foothold::task_status_t>("TASK_STATUS", [&](const foothold::task_status_t& msg, const foothold::Received&) {
@@ -183,6 +211,8 @@ int main(int argc, char** argv) {
     std::printf("%s \"%s\"\n", answer->c_str(), panel.prompt->message.c_str());
     return 0;
   }
+
+  if (args.has("--wait-finished")) return wait_finished(node, panel, args.get_double("--timeout", 600.0));
 
   RawTerminal terminal;
   const bool color = terminal.active();

@@ -1,0 +1,129 @@
+#include "foothold/run_report/run_summary.hpp"
+
+#include <drc/footstep_plan_t.hpp>
+#include <foothold/atlas_behavior_state_t.hpp>
+#include <foothold/atlas_robot_state_t.hpp>
+#include <foothold/atlas_step_feedback_t.hpp>
+#include <foothold/planar_region_list_t.hpp>
+#include <foothold/replan_latency_t.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <set>
+
+#include "foothold/common/geometry.hpp"
+#include "foothold/common/time.hpp"
+
+namespace foothold::run_report {
+
+Percentiles percentiles(std::vector<double> values) {
+  Percentiles p;
+  p.count = values.size();
+  if (values.empty()) return p;
+  std::sort(values.begin(), values.end());
+  auto at = [&](double q) {
+    const double rank = q * static_cast<double>(values.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
+    const std::size_t hi = std::min(values.size() - 1, lo + 1);
+    return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
+  };
+  p.p50 = at(0.5);
+  p.p95 = at(0.95);
+  p.max = values.back();
+  return p;
+}
+
+namespace {
+
+Footprint footprint(const bot_core::position_3d_t& pose, bool right) {
+  const Eigen::Isometry3d X = to_isometry(pose);
+  return Footprint{X.translation(), yaw_of(X.linear()), right};
+}
+
+double ms_between(int64_t from, int64_t to) { return utime_to_s(to - from) * 1e3; }
+
+}  // namespace
+
+RunSummary summarize_log(const std::string& log_path, int last_snapshots) {
+  RunSummary s;
+  LogReader reader(log_path);
+  LogEvent event;
+  std::set<int32_t> touchdowns;
+  std::deque<std::vector<std::vector<Eigen::Vector3d>>> snapshots;
+  int32_t last_fall_count = 0;
+  bool contact[2] = {true, true};
+  Eigen::Vector3d pelvis_W = Eigen::Vector3d::Zero();
+  int64_t first_commit = 0, last_touchdown = 0;
+
+  while (reader.next(&event)) {
+    ++s.events;
+    try {
+      if (event.channel == "ATLAS_STATE") {
+        const auto msg = event.decode<foothold::atlas_robot_state_t>();
+        const Footprint left = footprint(msg.left_foot, false), right = footprint(msg.right_foot, true);
+        // A foot that comes back into contact has landed: that is where it stepped.
+        if (msg.left_contact && !contact[0]) s.executed.push_back(left);
+        if (msg.right_contact && !contact[1]) s.executed.push_back(right);
+        contact[0] = msg.left_contact;
+        contact[1] = msg.right_contact;
+        s.final_stance_W = 0.5 * (left.position_W + right.position_W);
+        pelvis_W = to_isometry(msg.pelvis).translation();
+        s.have_robot_state = true;
+      } else if (event.channel == "ATLAS_STEP_FEEDBACK") {
+        const auto msg = event.decode<foothold::atlas_step_feedback_t>();
+        if (msg.event == foothold::atlas_step_feedback_t::EVENT_TOUCHDOWN && touchdowns.insert(msg.event_step_index).second) {
+          last_touchdown = event.timestamp;
+        }
+      } else if (event.channel == "ATLAS_BEHAVIOR_STATE") {
+        const auto msg = event.decode<foothold::atlas_behavior_state_t>();
+        if (msg.fall_count > last_fall_count) {
+          s.falls.push_back(Fall{msg.fall_reason, pelvis_W});
+          last_fall_count = msg.fall_count;
+        }
+      } else if (event.channel == "REPLAN_LATENCY") {
+        const auto msg = event.decode<foothold::replan_latency_t>();
+        ++s.replans;
+        if (msg.outcome == foothold::replan_latency_t::OUTCOME_MISSED_DEADLINE) ++s.missed_replans;
+        if (msg.outcome == foothold::replan_latency_t::OUTCOME_COMMITTED) {
+          ++s.committed;
+          s.replan_ms.push_back(ms_between(msg.liftoff_utime, msg.commit_utime));
+          s.snapshot_ms.push_back(ms_between(msg.liftoff_utime, msg.snapshot_utime));
+          s.segmentation_ms.push_back(ms_between(msg.snapshot_utime, msg.regions_utime));
+          s.planning_ms.push_back(ms_between(msg.regions_utime, msg.plan_utime));
+          s.commit_ms.push_back(ms_between(msg.plan_utime, msg.commit_utime));
+        } else {
+          s.replan_failures.push_back(msg.detail);
+        }
+      } else if (event.channel == "TERRAIN_REGIONS") {
+        const auto msg = event.decode<foothold::planar_region_list_t>();
+        if (msg.request_id <= 0) continue;
+        s.regions_per_snapshot.push_back(msg.n_regions);
+        std::vector<std::vector<Eigen::Vector3d>> hulls;
+        for (const auto& region : msg.regions) {
+          std::vector<Eigen::Vector3d> hull;
+          for (const auto& v : region.hull) {
+            if (v.size() == 3) hull.emplace_back(v[0], v[1], v[2]);
+          }
+          hulls.push_back(std::move(hull));
+        }
+        snapshots.push_back(std::move(hulls));
+        while (static_cast<int>(snapshots.size()) > last_snapshots) snapshots.pop_front();
+      } else if (event.channel == "COMMITTED_FOOTSTEP_PLAN") {
+        const auto msg = event.decode<drc::footstep_plan_t>();
+        if (first_commit == 0) first_commit = event.timestamp;
+        for (const auto& step : msg.footsteps) s.planned.push_back(footprint(step.pos, step.is_right_foot));
+      }
+    } catch (const InvalidInput&) {
+      ++s.undecodable;
+    }
+  }
+  s.steps = static_cast<int>(touchdowns.size());
+  if (first_commit > 0 && last_touchdown > first_commit) s.duration_s = utime_to_s(last_touchdown - first_commit);
+  for (auto& snapshot : snapshots) {
+    for (auto& hull : snapshot) s.last_regions.push_back(std::move(hull));
+  }
+  return s;
+}
+
+}  // namespace foothold::run_report

@@ -1,0 +1,1 @@
+foothold_add_gtest(test_run_report SOURCES test_run_summary.cpp LIBS foothold_run_report)
