@@ -16,8 +16,11 @@ target_link_libraries(foothold_common PUBLIC foothold_lcmtypes PkgConfig::LCM ya
   Threads::Threads)
 target_compile_definitions(foothold_common PRIVATE FOOTHOLD_DEFAULT_CONFIG_DIR="${FOOTHOLD_CONFIG_DIR}")
 
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(LIBDEFLATE_LIBRARY deflate REQUIRED)
 add_library(foothold_common_image src/image_codec.cpp)
-target_link_libraries(foothold_common_image PUBLIC foothold_common ${OpenCV_LIBS} ZLIB::ZLIB)
+target_link_libraries(foothold_common_image PUBLIC foothold_common ${OpenCV_LIBS} PRIVATE "${LIBDEFLATE_LIBRARY}")
+target_include_directories(foothold_common_image PRIVATE "${LIBDEFLATE_INCLUDE_DIR}")
 target_include_directories(foothold_common_image SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 add_library(foothold_common_pcl src/pointcloud.cpp src/pcl_conversions.cpp)

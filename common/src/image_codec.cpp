@@ -1,10 +1,11 @@
 #include "foothold/common/image_codec.hpp"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "foothold/common/validate.hpp"
@@ -27,13 +28,44 @@ void require_dimensions(const bot_core::image_t& image, int bytes_per_pixel) {
 
 }  // namespace
 
+namespace {
+
+// libdeflate writes and reads the standard zlib format 4-5x faster than zlib itself on
+// 1024 x 544 disparity frames (stereo-filter-bench: inflate 1.2-1.5 ms vs 7 ms, deflate at
+// level 1 8.4 ms vs 20-29 ms, 4 % smaller). Its (de)compressors are costly to allocate, so
+// each thread keeps one per level.
+libdeflate_compressor* compressor_for(int level) {
+  struct Cache {
+    libdeflate_compressor* by_level[13] = {};
+    ~Cache() {
+      for (auto* c : by_level) libdeflate_free_compressor(c);
+    }
+  };
+  thread_local Cache cache;
+  if (level < 0 || level > 12) throw std::invalid_argument("zlib_compress: level must be in 0..12");
+  if (!cache.by_level[level]) cache.by_level[level] = libdeflate_alloc_compressor(level);
+  if (!cache.by_level[level]) throw std::runtime_error("libdeflate: out of memory");
+  return cache.by_level[level];
+}
+
+libdeflate_decompressor* decompressor() {
+  struct Holder {
+    libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+    ~Holder() { libdeflate_free_decompressor(d); }
+  };
+  thread_local Holder holder;
+  if (!holder.d) throw std::runtime_error("libdeflate: out of memory");
+  return holder.d;
+}
+
+}  // namespace
+
 void zlib_compress(const uint8_t* data, std::size_t size, int level, std::vector<uint8_t>* out) {
-  uLongf capacity = compressBound(static_cast<uLong>(size));
-  out->resize(capacity);
-  if (compress2(out->data(), &capacity, data, static_cast<uLong>(size), level) != Z_OK) {
-    throw std::runtime_error("zlib compress failed");
-  }
-  out->resize(capacity);
+  libdeflate_compressor* c = compressor_for(level);
+  out->resize(libdeflate_zlib_compress_bound(c, size));
+  const std::size_t written = libdeflate_zlib_compress(c, data, size, out->data(), out->size());
+  if (written == 0) throw std::runtime_error("zlib compress failed");
+  out->resize(written);
 }
 
 std::vector<uint8_t> zlib_compress(const uint8_t* data, std::size_t size, int level) {
@@ -43,13 +75,14 @@ std::vector<uint8_t> zlib_compress(const uint8_t* data, std::size_t size, int le
 }
 
 void zlib_decompress(const uint8_t* data, std::size_t size, uint8_t* out, std::size_t expected_size) {
-  uLongf produced = static_cast<uLongf>(expected_size);
-  const int status = uncompress(out, &produced, data, static_cast<uLong>(size));
-  if (status == Z_BUF_ERROR) {
-    throw InvalidInput("zlib data inflates to more than the expected " + std::to_string(expected_size) +
-                       " bytes (or is truncated)");
+  std::size_t produced = 0;
+  const libdeflate_result status = libdeflate_zlib_decompress(decompressor(), data, size, out, expected_size, &produced);
+  if (status == LIBDEFLATE_INSUFFICIENT_SPACE) {
+    throw InvalidInput("zlib data inflates to more than the expected " + std::to_string(expected_size) + " bytes");
   }
-  if (status != Z_OK) throw InvalidInput("corrupt zlib data (" + std::string(zError(status)) + ")");
+  if (status != LIBDEFLATE_SUCCESS) {
+    throw InvalidInput("zlib data of " + std::to_string(size) + " bytes is corrupt or truncated");
+  }
   if (produced != expected_size) {
     throw InvalidInput("zlib data inflates to " + std::to_string(produced) + " bytes, expected " +
                        std::to_string(expected_size));
@@ -85,7 +118,7 @@ cv::Mat decode_uint16_image(const bot_core::image_t& image, bool zipped) {
   return out;
 }
 
-void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot_core::image_t* out) {
+void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot_core::image_t* out, int level) {
   if (image16.type() != CV_16UC1) throw std::invalid_argument("encode_uint16_image: need CV_16UC1");
   cv::Mat packed = image16.isContinuous() ? image16 : image16.clone();
   out->utime = utime;
@@ -95,7 +128,7 @@ void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot
   out->pixelformat = bot_core::image_t::PIXEL_FORMAT_LE_GRAY16;
   const std::size_t raw_size = static_cast<std::size_t>(out->row_stride) * packed.rows;
   if (zipped) {
-    zlib_compress(packed.data, raw_size, Z_BEST_SPEED, &out->data);
+    zlib_compress(packed.data, raw_size, level, &out->data);
   } else {
     out->data.assign(packed.data, packed.data + raw_size);
   }

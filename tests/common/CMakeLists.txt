@@ -1,6 +1,6 @@
 foothold_add_gtest(test_common_config SOURCES test_config.cpp test_args.cpp LIBS foothold_common)
 foothold_add_gtest(test_common_geometry SOURCES test_geometry.cpp test_validate.cpp LIBS foothold_common)
-foothold_add_gtest(test_common_image_codec SOURCES test_image_codec.cpp LIBS foothold_common_image)
+foothold_add_gtest(test_common_image_codec SOURCES test_image_codec.cpp LIBS foothold_common_image ZLIB::ZLIB)
 foothold_add_gtest(test_common_pointcloud SOURCES test_pointcloud.cpp LIBS foothold_common_pcl)
 foothold_add_gtest(test_common_eventlog SOURCES test_eventlog.cpp LIBS foothold_common)
 foothold_add_gtest(test_common_lcm_node SOURCES test_lcm_node.cpp LIBS foothold_common NETNS TIMEOUT 60)

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <zlib.h>
 
 #include "foothold/common/image_codec.hpp"
 #include "foothold/common/validate.hpp"
@@ -32,6 +33,29 @@ TEST(ImageCodec, DisparityZippedRoundTrip) {
   EXPECT_LT(msg.data.size(), d.total() * 2);  // it did compress
   const cv::Mat back = decode_uint16_image(msg, true);
   EXPECT_EQ(cv::norm(back, d, cv::NORM_INF), 0.0);
+}
+
+TEST(ImageCodec, StreamsInteroperateWithZlib) {
+  // The wire format is zlib's: what the original stack (zlib, Z_BEST_SPEED) sent decodes here,
+  // and what we send decodes with zlib.
+  const cv::Mat d = test_disparity();
+  const uLong raw_bytes = static_cast<uLong>(d.total() * 2);
+  for (int level : {0, 1, 6}) {
+    bot_core::image_t leveled;
+    encode_uint16_image(d, 1, true, &leveled, level);
+    cv::Mat inflated(d.size(), CV_16UC1);
+    uLongf produced = raw_bytes;
+    ASSERT_EQ(uncompress(inflated.data, &produced, leveled.data.data(), leveled.data.size()), Z_OK) << level;
+    EXPECT_EQ(produced, raw_bytes);
+    EXPECT_EQ(cv::norm(inflated, d, cv::NORM_INF), 0.0);
+  }
+  std::vector<Bytef> theirs(compressBound(raw_bytes));
+  uLongf theirs_bytes = static_cast<uLongf>(theirs.size());
+  ASSERT_EQ(compress2(theirs.data(), &theirs_bytes, d.data, raw_bytes, Z_BEST_SPEED), Z_OK);
+  bot_core::image_t msg = encode_uint16_image(d, 1, false);
+  msg.data.assign(theirs.begin(), theirs.begin() + theirs_bytes);
+  msg.size = static_cast<int32_t>(msg.data.size());
+  EXPECT_EQ(cv::norm(decode_uint16_image(msg, true), d, cv::NORM_INF), 0.0);
 }
 
 TEST(ImageCodec, RawDepthRoundTripAndPaddedRows) {

@@ -15,7 +15,8 @@
 
 namespace foothold {
 
-/// zlib-compresses `size` bytes (Z_BEST_SPEED by default, as the MultiSense driver did).
+/// zlib-format compression (libdeflate underneath; level 1 = fastest, as the MultiSense
+/// driver's Z_BEST_SPEED; 0 = stored blocks, still valid zlib).
 std::vector<uint8_t> zlib_compress(const uint8_t* data, std::size_t size, int level = 1);
 void zlib_compress(const uint8_t* data, std::size_t size, int level, std::vector<uint8_t>* out);
 /// Inflates into exactly `expected_size` bytes; throws InvalidInput when the stream is
@@ -30,9 +31,11 @@ constexpr int kMaxImageSide = 8192;
 cv::Mat decode_uint16_image(const bot_core::image_t& image, bool zipped);
 /// Same, into a preallocated matrix (reallocated only when the size changes).
 void decode_uint16_image(const bot_core::image_t& image, bool zipped, cv::Mat* out);
-/// Encodes a CV_16UC1 matrix; pixelformat LE_GRAY16, row_stride = 2 * width.
+/// Encodes a CV_16UC1 matrix; pixelformat LE_GRAY16, row_stride = 2 * width; `level` is the
+/// zlib level when zipped.
 bot_core::image_t encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped);
-void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot_core::image_t* out);
+void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot_core::image_t* out,
+                         int level = 1);
 
 /// Decodes GRAY (raw 8-bit) or MJPEG images to CV_8UC1.
 cv::Mat decode_gray_image(const bot_core::image_t& image);
