@@ -1,0 +1,25 @@
+# footstep-planner parameters (issue 6): Atlas defaults. Lengths in metres relative to the
+# stance foot's frame, angles in radians, weights on [x y z roll pitch yaw].
+foot_length_m: 0.25
+foot_width_m: 0.15
+nominal_forward_m: 0.25
+max_forward_m: 0.35
+max_backward_m: 0.20
+min_width_m: 0.18
+nominal_width_m: 0.26
+max_width_m: 0.38
+yaw_outward_rad: 0.39269908169872414   # pi/8
+yaw_inward_rad: 0.01
+max_step_up_m: 0.25
+max_step_down_m: 0.25
+max_steps: 10
+min_steps: 1
+relative_weights: [1, 1, 1, 0, 0, 0.05]
+final_relative_weights: [10, 10, 10, 0, 0, 1]
+goal_weights: [1000, 1000, 0, 0, 0, 100]
+step_cost: 0.1                 # cost of each step taken (reward of a trimmed step)
+max_slope_rad: 0.4363323129985824   # 25 deg: steeper faces make atlas-sim fall
+yaw_sector_rad: 0.39269908169872414 # width of one piecewise-linear sin/cos sector
+timeout_s: 0.3                 # deadline per request
+relative_gap: 0.001            # optimality gap at which a plan counts as optimal
+goal_tolerance_m: 0.1          # a goal on a region counts as reached within this (stance centre)

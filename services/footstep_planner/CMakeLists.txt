@@ -1,0 +1,24 @@
+# footstep-planner (issue 6): mixed-integer convex footstep planning over convex regions.
+add_library(foothold_footstep_planner
+  src/banded_qp.cpp
+  src/regions.cpp
+  src/planner.cpp
+  src/io.cpp
+  src/render.cpp
+  src/params_config.cpp)
+target_include_directories(foothold_footstep_planner PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_include_directories(foothold_footstep_planner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(foothold_footstep_planner
+  PUBLIC Eigen3::Eigen foothold_common
+  PRIVATE nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+
+# The DRC message conversion on its own, so the task executor can reuse it.
+add_library(foothold_footstep_planner_lcm src/lcm_convert.cpp)
+target_link_libraries(foothold_footstep_planner_lcm PUBLIC foothold_footstep_planner foothold_common)
+
+add_executable(footstep-planner main.cpp)
+target_link_libraries(footstep-planner PRIVATE foothold_footstep_planner foothold_footstep_planner_lcm foothold_common)
+
+add_executable(footstep-planner-bench bench.cpp)
+target_link_libraries(footstep-planner-bench PRIVATE foothold_footstep_planner)
+target_compile_definitions(footstep-planner-bench PRIVATE FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")

@@ -1,0 +1,110 @@
+// footstep-planner-bench: solve times of the fast path on the benchmark problems.
+// Prints one line per problem: status, steps, cost, gap, nodes and solve-time p50 / p95
+// over repeated solves (each solve is independent, so the figures include preprocessing).
+#include "foothold/footstep_planner/io.hpp"
+#include "foothold/footstep_planner/planner.hpp"
+#include "foothold/footstep_planner/scenes.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+using namespace foothold::footstep_planner;
+
+namespace {
+
+struct Figures {
+  Plan plan;
+  double p50 = 0, p95 = 0;
+};
+
+Figures measure(const Problem& problem, const PlannerParams& params, int repeats,
+                const std::vector<PlannedStep>* previous = nullptr) {
+  std::vector<double> ms;
+  Figures f;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f.plan = plan_footsteps(problem, params, previous);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  f.p50 = ms[ms.size() / 2];
+  f.p95 = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
+  return f;
+}
+
+void print(const char* name, size_t regions, const Figures& f) {
+  const std::string why = f.plan.message.substr(0, 60);
+  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %9.2f %9.2f  %s\n", name, regions,
+              status_name(f.plan.status), f.plan.steps.size(), f.plan.cost, f.plan.gap, f.plan.nodes,
+              f.plan.nodes ? double(f.plan.qp_iterations) / f.plan.nodes : 0.0, f.p50, f.p95, why.c_str());
+}
+
+// The robot has taken the plan's first step: the stance is the other start foot and step 1.
+Problem after_first_step(const Problem& p, const Plan& plan) {
+  Problem next = p;
+  const PlannedStep& s = plan.steps.front();
+  FootPose& moved = s.foot == Foot::kLeft ? next.start_left : next.start_right;
+  moved.p_W = s.p_W;
+  moved.yaw_rad = s.rpy_rad.z();
+  return next;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int repeats = argc > 1 ? std::atoi(argv[1]) : 20;
+  const std::string data = argc > 2 ? argv[2] : FOOTHOLD_TEST_DATA_DIR;
+  const std::string only = argc > 3 ? argv[3] : "";  // run only problems whose name contains this
+  PlannerParams params;
+  params.timeout_s = 1.0;
+  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
+              "gap", "nodes", "it/qp", "p50_ms", "p95_ms");
+  struct Named {
+    const char* name;
+    Problem problem;
+  };
+  std::vector<Named> problems = {
+      {"flat straight 2 m", scenes::flat(2.0, 0.0, 0.0)},
+      {"flat turn 90 deg", scenes::flat(1.0, 1.0, M_PI / 2)},
+      {"flat side step 0.5 m", scenes::flat(0.0, -0.5, 0.0)},
+      {"stairs up 4 x 0.15 m", scenes::stairs(4, 0.15, false)},
+      {"stairs down 4 x 0.15 m", scenes::stairs(4, 0.15, true)},
+      {"stepping stones 4x3 (14 regs)", scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05)},
+      {"stepping stones 7x4 (30 regs)", scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
+      {"tilted blocks 10 deg", scenes::tilted_blocks(10 * M_PI / 180)},
+      {"gap 0.05 m", scenes::gap(0.05)},
+  };
+  for (const Named& n : problems) {
+    if (std::string(n.name).find(only) == std::string::npos) continue;
+    const Figures f = measure(n.problem, params, repeats);
+    print(n.name, n.problem.regions.size(), f);
+    if (!f.plan.steps.empty()) {
+      const Problem next = after_first_step(n.problem, f.plan);
+      const Figures warm = measure(next, params, repeats, &f.plan.steps);
+      const Figures cold = measure(next, params, repeats);
+      print("  re-plan after 1 step, warm", n.problem.regions.size(), warm);
+      print("  re-plan after 1 step, cold", n.problem.regions.size(), cold);
+    }
+  }
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %9s %9s\n", "IHMC set (max 40 steps, 5 s)", "regs", "status", "n",
+              "cost", "gap", "nodes", "it/qp", "p50_ms", "p95_ms");
+  PlannerParams ihmc = params;
+  ihmc.max_steps = 40;
+  ihmc.timeout_s = 5.0;
+  for (const char* set : {"eod_cinders", "jersey_barriers_55cm", "partial_gaps", "simple_gaps", "staircase",
+                          "step_after_pitch_up", "step_ups_and_downs", "stepping_stones"}) {
+    if (std::string(set).find(only) == std::string::npos) continue;
+    const RegionsFile file = read_regions(data + "/ihmc/" + set + ".json", ihmc.nominal_width_m);
+    Problem p;
+    p.regions = file.regions;
+    p.start_left = *file.start_left;
+    p.start_right = *file.start_right;
+    p.goal = *file.goal;
+    print(set, p.regions.size(), measure(p, ihmc, std::max(1, repeats / 10)));
+  }
+  return 0;
+}

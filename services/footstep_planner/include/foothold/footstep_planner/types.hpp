@@ -1,0 +1,112 @@
+// Problem and plan types of the footstep planner (Deits & Tedrake 2014). World frame,
+// z up, metres and radians throughout; yaw is about world z.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace foothold::footstep_planner {
+
+enum class Foot { kLeft, kRight };
+
+inline const char* foot_name(Foot foot) { return foot == Foot::kLeft ? "left" : "right"; }
+inline Foot other(Foot foot) { return foot == Foot::kLeft ? Foot::kRight : Foot::kLeft; }
+/// +1 for the left foot, -1 for the right: the left foot stands at +y of the right one.
+inline double side_sign(Foot foot) { return foot == Foot::kLeft ? 1.0 : -1.0; }
+
+/// One convex planar region as it comes from a file or a message.
+struct RegionInput {
+  int id = 0;                          ///< caller's id (several pieces may share it)
+  Eigen::Vector4d plane_W{0, 0, 1, 0};  ///< unit normal n and d with n·p + d = 0
+  std::vector<Eigen::Vector3d> polygon_W;  ///< convex polygon vertices on the plane, either order
+};
+
+/// A foot pose on the ground: sole centre position and yaw.
+struct FootPose {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
+struct Goal {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centre between the feet; z is not costed
+  double yaw_rad = 0.0;
+};
+
+struct Problem {
+  std::vector<RegionInput> regions;
+  FootPose start_left;
+  FootPose start_right;
+  Goal goal;
+};
+
+/// Atlas defaults from the issue (Deits & Tedrake's DRC parameters). All lengths in metres
+/// relative to the stance foot's frame; yaw limits are per foot side (outward = away from
+/// the other foot: counter-clockwise for the left foot).
+struct PlannerParams {
+  double foot_length_m = 0.25;
+  double foot_width_m = 0.15;
+  double nominal_forward_m = 0.25;
+  double max_forward_m = 0.35;
+  double max_backward_m = 0.20;
+  double min_width_m = 0.18;
+  double nominal_width_m = 0.26;
+  double max_width_m = 0.38;
+  double yaw_outward_rad = 0.39269908169872414;  ///< π/8
+  double yaw_inward_rad = 0.01;
+  double max_step_up_m = 0.25;
+  double max_step_down_m = 0.25;
+  int max_steps = 10;
+  int min_steps = 1;
+  /// Cost weights on [x y z roll pitch yaw] of each step relative to the previous foot's
+  /// nominal placement (roll and pitch follow the terrain and are not costed).
+  double relative_weights[6] = {1, 1, 1, 0, 0, 0.05};
+  /// Same for the last step, whose nominal placement is beside the previous foot.
+  double final_relative_weights[6] = {10, 10, 10, 0, 0, 1};
+  /// Weights on the last two steps' offset from their goal poses.
+  double goal_weights[6] = {1000, 1000, 0, 0, 0, 100};
+  /// Cost of each step taken (the reward of a trimmed step): it makes the planner pick the
+  /// smallest number of steps that reaches the goal about as well.
+  double step_cost = 0.1;
+  /// Regions whose normal is more than this from vertical are not walkable.
+  double max_slope_rad = 0.4363323129985824;  ///< 25°: atlas-sim falls on steeper faces
+  /// Width of a yaw sector of the piecewise-linear sin/cos (π/8).
+  double yaw_sector_rad = 0.39269908169872414;
+  /// Deadline for one solve; on expiry the best valid plan found is returned.
+  double timeout_s = 0.3;
+  /// A goal that lies on a region counts as reached when the final stance's centre is
+  /// this close to it; otherwise the plan is reported infeasible or timeout (with its steps).
+  double goal_tolerance_m = 0.1;
+  /// Relative optimality gap at which the search stops and calls the plan optimal.
+  double relative_gap = 1e-3;
+};
+
+enum class PlanStatus { kOptimal, kFeasible, kInfeasible, kTimeout };
+/// "optimal": proven within relative_gap. "feasible": a valid plan, optimality not proven
+/// before the deadline. "timeout": the deadline passed before a valid plan reaching the
+/// goal was found. "infeasible": proven that no plan reaches the goal, or the input leaves
+/// nothing to plan on (see message). With infeasible or timeout, `steps` may still hold the
+/// best valid plan towards the goal (never when the input itself was unusable).
+const char* status_name(PlanStatus status);
+
+struct PlannedStep {
+  Foot foot = Foot::kLeft;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rpy_rad = Eigen::Vector3d::Zero();  ///< R = Rz(yaw)Ry(pitch)Rx(roll), sole normal = plane normal
+  int region_id = -1;     ///< RegionInput::id
+  int region_index = -1;  ///< index into Problem::regions
+};
+
+struct Plan {
+  PlanStatus status = PlanStatus::kInfeasible;
+  double cost = 0.0;
+  double gap = 0.0;  ///< (cost - lower bound) / |cost|; 0 when optimal
+  double solve_ms = 0.0;
+  std::vector<PlannedStep> steps;  ///< after the two start feet, alternating
+  std::string message;             ///< why, for infeasible / timeout / ignored input
+  long nodes = 0;                  ///< branch-and-bound nodes solved
+  long qp_iterations = 0;          ///< interior-point iterations over all nodes
+};
+
+}  // namespace foothold::footstep_planner

@@ -1,0 +1,24 @@
+// Helpers shared by the planner's translation units (not installed).
+#pragma once
+
+#include "foothold/footstep_planner/planner.hpp"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace foothold::footstep_planner {
+
+/// Angle wrapped into (-π, π].
+inline double wrap_pi(double a) {
+  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  if (a <= 0) a += 2.0 * M_PI;
+  return a - M_PI;
+}
+
+/// validate_plan on already preprocessed regions (the planner calls it on every leaf).
+std::string validate_plan_on(const std::vector<Region>& regions, const Problem& problem,
+                             const PlannerParams& params, const std::vector<PlannedStep>& steps,
+                             double tol);
+
+}  // namespace foothold::footstep_planner

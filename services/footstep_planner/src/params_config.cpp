@@ -1,0 +1,50 @@
+#include "foothold/footstep_planner/params_config.hpp"
+
+#include <cmath>
+
+namespace foothold::footstep_planner {
+
+PlannerParams params_from_config(const Config& c) {
+  PlannerParams p;
+  auto length = [&](const char* key, double* value) {
+    *value = c.get<double>(key, *value);
+    if (!(*value > 0) || !std::isfinite(*value) || *value > 10) c.fail(key, "expected a length in (0, 10] m");
+  };
+  length("foot_length_m", &p.foot_length_m);
+  length("foot_width_m", &p.foot_width_m);
+  length("nominal_forward_m", &p.nominal_forward_m);
+  length("max_forward_m", &p.max_forward_m);
+  length("max_backward_m", &p.max_backward_m);
+  length("min_width_m", &p.min_width_m);
+  length("nominal_width_m", &p.nominal_width_m);
+  length("max_width_m", &p.max_width_m);
+  length("yaw_outward_rad", &p.yaw_outward_rad);
+  length("yaw_inward_rad", &p.yaw_inward_rad);
+  length("max_step_up_m", &p.max_step_up_m);
+  length("max_step_down_m", &p.max_step_down_m);
+  length("max_slope_rad", &p.max_slope_rad);
+  length("yaw_sector_rad", &p.yaw_sector_rad);
+  length("timeout_s", &p.timeout_s);
+  length("relative_gap", &p.relative_gap);
+  length("goal_tolerance_m", &p.goal_tolerance_m);
+  p.step_cost = c.get<double>("step_cost", p.step_cost);
+  p.max_steps = c.get<int>("max_steps", p.max_steps);
+  p.min_steps = c.get<int>("min_steps", p.min_steps);
+  if (p.min_width_m >= p.max_width_m) c.fail("max_width_m", "must exceed min_width_m");
+  if (p.max_steps < 1 || p.min_steps < 1 || p.min_steps > p.max_steps) c.fail("max_steps", "need 1 <= min_steps <= max_steps");
+  if (p.yaw_sector_rad > 1.0) c.fail("yaw_sector_rad", "sectors wider than 1 rad make the chord error large");
+  auto weights = [&](const char* key, double* w) {
+    if (!c.has(key)) return;
+    const std::vector<double> v = c.get_vector(key, 6);
+    for (int i = 0; i < 6; ++i) {
+      if (!(v[i] >= 0) || !std::isfinite(v[i])) c.fail(key, "weights must be finite and >= 0");
+      w[i] = v[i];
+    }
+  };
+  weights("relative_weights", p.relative_weights);
+  weights("final_relative_weights", p.final_relative_weights);
+  weights("goal_weights", p.goal_weights);
+  return p;
+}
+
+}  // namespace foothold::footstep_planner

@@ -1,0 +1,298 @@
+// Region preprocessing, foot orientation on a plane, and the exact plan validator.
+#include "foothold/footstep_planner/planner.hpp"
+#include "internal.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace foothold::footstep_planner {
+
+const char* status_name(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOptimal: return "optimal";
+    case PlanStatus::kFeasible: return "feasible";
+    case PlanStatus::kInfeasible: return "infeasible";
+    case PlanStatus::kTimeout: return "timeout";
+  }
+  return "infeasible";
+}
+
+namespace {
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// Clips a convex polygon by the half-plane a·p <= b (Sutherland–Hodgman, one edge).
+std::vector<Eigen::Vector2d> clip(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& a, double b) {
+  std::vector<Eigen::Vector2d> out;
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& p = poly[i];
+    const Eigen::Vector2d& q = poly[(i + 1) % n];
+    const double fp = a.dot(p) - b, fq = a.dot(q) - b;
+    if (fp <= 0) out.push_back(p);
+    if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) out.push_back(p + (q - p) * (fp / (fp - fq)));
+  }
+  return out;
+}
+
+}  // namespace
+
+double Region::signed_distance(const Eigen::Vector2d& p) const {
+  double worst = -1e300;
+  for (size_t i = 0; i < normals_xy.size(); ++i) worst = std::max(worst, normals_xy[i].dot(p) - offsets[i]);
+  if (worst <= 0) return worst;
+  // Outside: the true distance is to the nearest edge segment.
+  double best = 1e300;
+  const size_t n = polygon_xy.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d a = polygon_xy[i], b = polygon_xy[(i + 1) % n];
+    const Eigen::Vector2d ab = b - a;
+    const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * ab - p).norm());
+  }
+  return best;
+}
+
+namespace {
+
+struct Surface {
+  Eigen::Vector4d plane_W;
+  std::vector<Eigen::Vector2d> polygon_xy;  // counter-clockwise, strictly convex
+  bool walkable = false;
+  double height(const Eigen::Vector2d& p) const {
+    return -(plane_W[0] * p.x() + plane_W[1] * p.y() + plane_W[3]) / plane_W[2];
+  }
+};
+
+// Projects a region onto xy and checks it; returns "" or why it cannot be used at all.
+std::string make_surface(const RegionInput& in, Surface* out) {
+  bool finite = in.plane_W.allFinite();
+  for (const auto& v : in.polygon_W) finite = finite && v.allFinite();
+  if (!finite) return "non-finite plane or vertex";
+  const double norm = in.plane_W.head<3>().norm();
+  if (norm < 1e-9) return "zero plane normal";
+  out->plane_W = in.plane_W / norm;
+  std::vector<Eigen::Vector2d> pts;
+  double plane_error = 0.0;
+  for (const auto& v : in.polygon_W) {
+    plane_error = std::max(plane_error, std::abs(out->plane_W.head<3>().dot(v) + out->plane_W[3]));
+    const Eigen::Vector2d p = v.head<2>();
+    if (pts.empty() || (p - pts.back()).norm() > 1e-9) pts.push_back(p);
+  }
+  while (pts.size() > 1 && (pts.front() - pts.back()).norm() <= 1e-9) pts.pop_back();
+  if (plane_error > 0.05) return "vertices are off its plane by more than 5 cm";
+  if (pts.size() < 3) return "degenerate polygon (fewer than 3 distinct vertices)";
+  double area2 = 0.0;
+  for (size_t i = 0; i < pts.size(); ++i) area2 += cross(pts[i], pts[(i + 1) % pts.size()]);
+  if (std::abs(area2) < 2e-6) return "degenerate polygon (zero area seen from above)";
+  if (area2 < 0) std::reverse(pts.begin(), pts.end());
+  // Drop collinear vertices, then require every turn to be to the left.
+  std::vector<Eigen::Vector2d>& poly = out->polygon_xy;
+  const size_t n = pts.size();
+  bool convex = true;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = pts[(i + n - 1) % n];
+    const Eigen::Vector2d& b = pts[i];
+    const Eigen::Vector2d& c = pts[(i + 1) % n];
+    const double turn = cross(b - a, c - b) / ((b - a).norm() * (c - b).norm());
+    if (turn < -1e-6) convex = false;
+    if (turn > 1e-9) poly.push_back(b);
+  }
+  // A star-shaped vertex order can turn left everywhere yet wind twice.
+  double winding = 0.0;
+  for (size_t i = 0; i < poly.size() && convex; ++i) {
+    const Eigen::Vector2d e0 = poly[(i + 1) % poly.size()] - poly[i];
+    const Eigen::Vector2d e1 = poly[(i + 2) % poly.size()] - poly[(i + 1) % poly.size()];
+    winding += std::atan2(cross(e0, e1), e0.dot(e1));
+  }
+  if (!convex || poly.size() < 3 || std::abs(winding - 2 * M_PI) > 1e-3) return "polygon is not convex";
+  return "";
+}
+
+std::vector<Eigen::Vector2d> edge_normals(const std::vector<Eigen::Vector2d>& poly, std::vector<double>* offsets) {
+  std::vector<Eigen::Vector2d> normals;
+  offsets->clear();
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d e = poly[(i + 1) % poly.size()] - poly[i];
+    const Eigen::Vector2d a = Eigen::Vector2d(e.y(), -e.x()).normalized();
+    normals.push_back(a);
+    offsets->push_back(a.dot(poly[i]));
+  }
+  return normals;
+}
+
+// Convex pieces of P \ Q: piece i lies outside Q's edge i and inside its edges 0..i-1.
+std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
+                                                   const std::vector<Eigen::Vector2d>& q) {
+  std::vector<double> off;
+  const std::vector<Eigen::Vector2d> nq = edge_normals(q, &off);
+  std::vector<std::vector<Eigen::Vector2d>> pieces;
+  std::vector<Eigen::Vector2d> rest = p;
+  for (size_t i = 0; i < nq.size() && rest.size() >= 3; ++i) {
+    std::vector<Eigen::Vector2d> piece = clip(rest, -nq[i], -off[i]);
+    if (piece.size() >= 3) pieces.push_back(std::move(piece));
+    rest = clip(rest, nq[i], off[i]);
+  }
+  return pieces;
+}
+
+}  // namespace
+
+std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, const PlannerParams& params,
+                                       std::vector<std::string>* notes) {
+  auto note = [&](const RegionInput& r, size_t index, const std::string& why) {
+    if (notes) {
+      std::ostringstream s;
+      s << "region " << r.id << " (entry " << index << ") ignored: " << why;
+      notes->push_back(s.str());
+    }
+  };
+  std::vector<Surface> surfaces(input.size());
+  std::vector<bool> usable(input.size(), false);
+  for (size_t i = 0; i < input.size(); ++i) {
+    const std::string why = make_surface(input[i], &surfaces[i]);
+    if (!why.empty()) {
+      note(input[i], i, why);
+      continue;
+    }
+    usable[i] = true;
+    const double nz = surfaces[i].plane_W[2];
+    if (nz <= 0.0) note(input[i], i, "faces down");
+    else if (nz < std::cos(params.max_slope_rad)) note(input[i], i, "steeper than the walkable slope");
+    else surfaces[i].walkable = true;
+  }
+  // Terrain above a region (a block standing on the ground, a barrier's top over its
+  // ledge) is solid between the two: those parts of the lower region cannot be stepped on.
+  const double kClearance_m = 0.02, kRobotHeight_m = 2.0;
+  std::vector<Region> out;
+  const double half_width = 0.5 * params.foot_width_m;
+  for (size_t i = 0; i < input.size(); ++i) {
+    if (!surfaces[i].walkable) continue;
+    const Surface& base = surfaces[i];
+    std::vector<std::vector<Eigen::Vector2d>> pieces{base.polygon_xy};
+    for (size_t k = 0; k < input.size(); ++k) {
+      if (k == i || !usable[k]) continue;
+      const Surface& top = surfaces[k];
+      double above_min = 1e300, above_max = -1e300;
+      for (const auto& v : top.polygon_xy) {
+        const double dz = top.height(v) - base.height(v);
+        above_min = std::min(above_min, dz);
+        above_max = std::max(above_max, dz);
+      }
+      // A face through the region (a box side) or far above it does not block it.
+      if (above_min < kClearance_m || above_min > kRobotHeight_m) continue;
+      std::vector<std::vector<Eigen::Vector2d>> next;
+      for (const auto& piece : pieces) {
+        std::vector<double> off;
+        const auto normals = edge_normals(top.polygon_xy, &off);
+        bool disjoint = false;
+        for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
+          disjoint = true;
+          for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
+        }
+        if (disjoint) next.push_back(piece);
+        else for (auto& sub : subtract(piece, top.polygon_xy)) next.push_back(std::move(sub));
+      }
+      pieces = std::move(next);
+    }
+    size_t kept = 0;
+    for (const auto& poly : pieces) {
+      Region r;
+      r.id = input[i].id;
+      r.index = static_cast<int>(i);
+      r.plane_W = base.plane_W;
+      r.normals_xy = edge_normals(poly, &r.offsets);
+      r.polygon_xy = poly;
+      // The foot's centre lies at least half a foot width inside every edge.
+      std::vector<Eigen::Vector2d> shrunk = poly;
+      for (size_t e = 0; e < poly.size() && !shrunk.empty(); ++e)
+        shrunk = clip(shrunk, r.normals_xy[e], r.offsets[e] - half_width);
+      if (shrunk.size() < 3) continue;
+      r.lo_xy = r.hi_xy = shrunk[0];
+      for (const auto& p : shrunk) {
+        r.lo_xy = r.lo_xy.cwiseMin(p);
+        r.hi_xy = r.hi_xy.cwiseMax(p);
+      }
+      r.z_min = 1e300;
+      r.z_max = -1e300;
+      for (const auto& p : poly) {
+        r.z_min = std::min(r.z_min, r.height(p.x(), p.y()));
+        r.z_max = std::max(r.z_max, r.height(p.x(), p.y()));
+      }
+      out.push_back(std::move(r));
+      ++kept;
+    }
+    if (kept == 0) note(input[i], i, pieces.empty() ? "covered by terrain above it" : "too small to hold a foot");
+  }
+  return out;
+}
+
+Eigen::Vector3d foot_rpy(const Eigen::Vector3d& n_W, double yaw_rad) {
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  // The normal in the yawed frame: Ry(p)Rx(r)·z = (cos r sin p, -sin r, cos r cos p).
+  const Eigen::Vector3d n(c * n_W.x() + s * n_W.y(), -s * n_W.x() + c * n_W.y(), n_W.z());
+  const double roll = std::asin(std::clamp(-n.y(), -1.0, 1.0));
+  const double pitch = std::atan2(n.x(), n.z());
+  return {roll, pitch, yaw_rad};
+}
+
+std::string validate_plan_on(const std::vector<Region>& regions, const Problem& problem,
+                             const PlannerParams& params, const std::vector<PlannedStep>& steps,
+                             double tol) {
+  if (steps.empty()) return "";
+  FootPose last_left = problem.start_left, last_right = problem.start_right;
+  const double hl = 0.5 * params.foot_length_m, hw = 0.5 * params.foot_width_m;
+  for (size_t j = 0; j < steps.size(); ++j) {
+    const PlannedStep& st = steps[j];
+    std::ostringstream where;
+    where << "step " << j << " (" << foot_name(st.foot) << "): ";
+    if (!st.p_W.allFinite() || !st.rpy_rad.allFinite()) return where.str() + "non-finite pose";
+    if (j > 0 && st.foot == steps[j - 1].foot) return where.str() + "feet do not alternate";
+    const FootPose& prev = st.foot == Foot::kLeft ? last_right : last_left;
+    const double sigma = side_sign(st.foot);
+    const double c = std::cos(prev.yaw_rad), s = std::sin(prev.yaw_rad);
+    const Eigen::Vector2d d = (st.p_W - prev.p_W).head<2>();
+    const double fwd = c * d.x() + s * d.y();
+    const double lat = sigma * (-s * d.x() + c * d.y());
+    if (fwd > params.max_forward_m + tol) return where.str() + "beyond the maximum forward step";
+    if (fwd < -params.max_backward_m - tol) return where.str() + "beyond the maximum backward step";
+    if (lat < params.min_width_m - tol) return where.str() + "narrower than the minimum step width";
+    if (lat > params.max_width_m + tol) return where.str() + "wider than the maximum step width";
+    const double dyaw = sigma * wrap_pi(st.rpy_rad.z() - prev.yaw_rad);
+    if (dyaw > params.yaw_outward_rad + 1e-9 || dyaw < -params.yaw_inward_rad - 1e-9)
+      return where.str() + "yaw change beyond the limits";
+    const double dz = st.p_W.z() - prev.p_W.z();
+    if (dz > params.max_step_up_m + tol || dz < -params.max_step_down_m - tol)
+      return where.str() + "height change beyond the step up/down limit";
+    bool on_region = false, inside = false;
+    const double cy = std::cos(st.rpy_rad.z()), sy = std::sin(st.rpy_rad.z());
+    for (const Region& region : regions) {
+      if (region.index != st.region_index) continue;
+      on_region = true;
+      if (std::abs(region.height(st.p_W.x(), st.p_W.y()) - st.p_W.z()) > tol) continue;
+      bool all = true;
+      for (double kx : {-hl, hl}) {
+        for (double ky : {-hw, hw}) {
+          const Eigen::Vector2d corner(st.p_W.x() + cy * kx - sy * ky, st.p_W.y() + sy * kx + cy * ky);
+          for (size_t e = 0; e < region.normals_xy.size(); ++e)
+            all = all && region.normals_xy[e].dot(corner) <= region.offsets[e] + tol;
+        }
+      }
+      inside = inside || all;
+    }
+    if (!on_region) return where.str() + "not assigned to a walkable region";
+    if (!inside) return where.str() + "foot not inside (a free part of) its region, or off its plane";
+    FootPose& moved = st.foot == Foot::kLeft ? last_left : last_right;
+    moved.p_W = st.p_W;
+    moved.yaw_rad = st.rpy_rad.z();
+  }
+  return "";
+}
+
+std::string validate_plan(const Problem& problem, const PlannerParams& params,
+                          const std::vector<PlannedStep>& steps, double tolerance_m) {
+  const std::vector<Region> regions = preprocess_regions(problem.regions, params, nullptr);
+  return validate_plan_on(regions, problem, params, steps, tolerance_m);
+}
+
+}  // namespace foothold::footstep_planner

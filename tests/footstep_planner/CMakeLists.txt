@@ -1,0 +1,8 @@
+foothold_add_gtest(test_footstep_planner_qp SOURCES test_qp.cpp LIBS foothold_footstep_planner TIMEOUT 60)
+foothold_add_gtest(test_footstep_planner SOURCES test_planner.cpp LIBS foothold_footstep_planner TIMEOUT 120)
+foothold_add_gtest(test_footstep_planner_ihmc SOURCES test_ihmc.cpp LIBS foothold_footstep_planner TIMEOUT 120)
+foothold_add_gtest(test_footstep_planner_cli SOURCES test_cli.cpp LIBS foothold_footstep_planner TIMEOUT 120)
+add_dependencies(test_footstep_planner_cli footstep-planner)
+foothold_add_gtest(test_footstep_planner_lcm_convert SOURCES test_lcm_convert.cpp LIBS foothold_footstep_planner_lcm TIMEOUT 60)
+foothold_add_gtest(test_footstep_planner_service SOURCES test_service.cpp LIBS foothold_footstep_planner_lcm NETNS TIMEOUT 60)
+add_dependencies(test_footstep_planner_service footstep-planner)

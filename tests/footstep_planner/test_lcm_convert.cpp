@@ -1,0 +1,98 @@
+// DRC request -> planner -> DRC plan, without a network.
+#include "foothold/common/geometry.hpp"
+#include "foothold/common/validate.hpp"
+#include "foothold/footstep_planner/lcm_convert.hpp"
+#include "foothold/footstep_planner/scenes.hpp"
+#include "independent_check.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace foothold;
+using namespace foothold::footstep_planner;
+
+namespace {
+
+// An iris region for an axis-aligned rectangle at height z: four x-y rows and two yaw rows
+// (which the conversion must ignore).
+drc::iris_region_t rectangle_region(double x0, double x1, double y0, double y1, double z) {
+  drc::iris_region_t r{};
+  const double rows[6][4] = {{1, 0, 0, x1}, {-1, 0, 0, -x0}, {0, 1, 0, y1}, {0, -1, 0, -y0}, {0, 0, 1, 3}, {0, 0, -1, 3}};
+  r.lin_con.m = 6;
+  r.lin_con.n = 3;
+  r.lin_con.m_times_n = 18;
+  r.lin_con.A.assign(18, 0.0);
+  r.lin_con.b.assign(6, 0.0);
+  for (int k = 0; k < 6; ++k) {
+    for (int c = 0; c < 3; ++c) r.lin_con.A[c * 6 + k] = rows[k][c];
+    r.lin_con.b[k] = rows[k][3];
+  }
+  r.seed_pose = to_position_3d(make_isometry(0.5 * (x0 + x1), 0.5 * (y0 + y1), z, 0, 0, 0));
+  return r;
+}
+
+drc::footstep_t stance_foot(double x, double y, double z, bool right) {
+  drc::footstep_t f{};
+  f.pos = to_position_3d(make_isometry(x, y, z, 0, 0, 0));
+  f.is_right_foot = right;
+  return f;
+}
+
+drc::footstep_plan_request_t step_up_request() {
+  drc::footstep_plan_request_t req{};
+  req.utime = 123456;
+  req.iris_regions = {rectangle_region(-0.5, 0.6, -0.6, 0.6, 0.0), rectangle_region(0.6, 2.0, -0.6, 0.6, 0.12)};
+  req.num_iris_regions = 2;
+  req.existing_steps = {stance_foot(0, 0.13, 0, false), stance_foot(0, -0.13, 0, true)};
+  req.num_existing_steps = 2;
+  req.goal_pos = to_position_3d(make_isometry(1.2, 0, 0.12, 0, 0, 0));
+  return req;
+}
+
+}  // namespace
+
+TEST(LcmConvert, RequestToPlanAndBack) {
+  const drc::footstep_plan_request_t req = step_up_request();
+  PlannerParams defaults;
+  defaults.timeout_s = 3.0;
+  PlannerParams params;
+  const Problem problem = problem_from_request(req, defaults, &params);
+  ASSERT_EQ(problem.regions.size(), 2u);
+  EXPECT_EQ(problem.regions[1].polygon_W.size(), 4u);
+  EXPECT_NEAR(problem.start_left.p_W.y(), 0.13, 1e-12);
+  const Plan plan = plan_footsteps(problem, params);
+  ASSERT_TRUE(plan.status == PlanStatus::kOptimal || plan.status == PlanStatus::kFeasible) << plan.message;
+  EXPECT_EQ(independent_check(problem, params, plan.steps), "");
+  const drc::footstep_plan_t msg = plan_to_message(req, problem, plan);
+  EXPECT_EQ(msg.utime, req.utime);
+  ASSERT_EQ(msg.num_steps, static_cast<int>(plan.steps.size()));
+  ASSERT_EQ(msg.iris_region_assignments.size(), plan.steps.size());
+  for (int i = 0; i < msg.num_steps; ++i) {
+    const auto& f = msg.footsteps[i];
+    EXPECT_EQ(f.is_right_foot, plan.steps[i].foot == Foot::kRight);
+    EXPECT_EQ(f.infeasibility, 0.0);
+    EXPECT_NEAR(f.pos.translation.z, msg.iris_region_assignments[i] == 1 ? 0.12 : 0.0, 1e-9);
+  }
+  EXPECT_EQ(msg.iris_region_assignments.back(), 1);
+}
+
+TEST(LcmConvert, RejectsBadRequests) {
+  PlannerParams params;
+  drc::footstep_plan_request_t req = step_up_request();
+  req.existing_steps.pop_back();
+  req.num_existing_steps = 1;
+  EXPECT_THROW(problem_from_request(req, PlannerParams{}, &params), InvalidInput);
+  req = step_up_request();
+  req.iris_regions[0].lin_con.b[2] = std::nan("");
+  try {
+    problem_from_request(req, PlannerParams{}, &params);
+    FAIL() << "NaN accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("iris_regions[0].lin_con.b"), std::string::npos) << e.what();
+  }
+  req = step_up_request();
+  req.goal_pos.rotation.w = 3;  // not a unit quaternion
+  EXPECT_THROW(problem_from_request(req, PlannerParams{}, &params), InvalidInput);
+  req = step_up_request();
+  req.iris_regions[1].lin_con.m_times_n = 5;
+  EXPECT_THROW(problem_from_request(req, PlannerParams{}, &params), InvalidInput);
+}

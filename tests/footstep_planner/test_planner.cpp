@@ -1,0 +1,239 @@
+// The planner on synthetic terrain: every returned plan is checked by independent_check,
+// which shares no code with the planner's own validator.
+#include "foothold/footstep_planner/planner.hpp"
+#include "foothold/footstep_planner/scenes.hpp"
+#include "independent_check.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace foothold::footstep_planner;
+
+namespace {
+
+PlannerParams test_params() {
+  PlannerParams p;
+  p.timeout_s = 3.0;  // generous for a loaded CI machine; the bench measures speed
+  return p;
+}
+
+bool has_plan(const Plan& plan) {
+  return plan.status == PlanStatus::kOptimal || plan.status == PlanStatus::kFeasible;
+}
+
+void expect_reaches_goal(const Problem& problem, const PlannerParams& params, const Plan& plan) {
+  ASSERT_TRUE(has_plan(plan)) << status_name(plan.status) << ": " << plan.message;
+  ASSERT_FALSE(plan.steps.empty());
+  EXPECT_EQ(independent_check(problem, params, plan.steps), "");
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  EXPECT_LT(goal_miss_m(problem, plan.steps), params.goal_tolerance_m);
+  EXPECT_LE(static_cast<int>(plan.steps.size()), params.max_steps);
+}
+
+}  // namespace
+
+TEST(Planner, FlatStraight) {
+  const Problem p = scenes::flat(2.0, 0.0, 0.0);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_EQ(plan.status, PlanStatus::kOptimal);
+  // 2 m at about 0.3 m per step, plus squaring up: at least 7 steps, and no dawdling.
+  EXPECT_GE(plan.steps.size(), 7u);
+  EXPECT_LE(plan.steps.size(), 9u);
+  for (const auto& s : plan.steps) EXPECT_NEAR(s.p_W.z(), 0.0, 1e-9);
+  // Final stance square to the goal yaw.
+  EXPECT_NEAR(plan.steps.back().rpy_rad.z(), 0.0, 0.02);
+}
+
+TEST(Planner, FlatTurningInPlaceAndWalking) {
+  const Problem p = scenes::flat(1.0, 1.0, M_PI / 2);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_NEAR(std::remainder(plan.steps.back().rpy_rad.z() - M_PI / 2, 2 * M_PI), 0.0, 0.05);
+  // A quarter turn needs several steps because each foot turns at most π/8.
+  EXPECT_GE(plan.steps.size(), 4u);
+}
+
+TEST(Planner, StairsUp) {
+  const Problem p = scenes::stairs(4, 0.15, false);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_NEAR(plan.steps.back().p_W.z(), 0.75, 1e-6);
+  // Heights only rise, one tread (0.15 m) or less per step... at most max_step_up.
+  double z = 0.0;
+  for (const auto& s : plan.steps) {
+    EXPECT_GE(s.p_W.z(), z - 0.15 - 1e-9);
+    z = std::max(z, s.p_W.z());
+  }
+}
+
+TEST(Planner, StairsDown) {
+  const Problem p = scenes::stairs(4, 0.15, true);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_NEAR(plan.steps.back().p_W.z(), 0.0, 1e-6);
+}
+
+TEST(Planner, SteppingStones) {
+  const Problem p = scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  // It has to use the stones: some step lands on a stone region (ids 1..12).
+  int on_stones = 0;
+  for (const auto& s : plan.steps) on_stones += (s.region_id >= 1 && s.region_id <= 12);
+  EXPECT_GE(on_stones, 4);
+}
+
+TEST(Planner, TiltedBlocks) {
+  const Problem p = scenes::tilted_blocks(10 * M_PI / 180);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  bool tilted = false;
+  for (const auto& s : plan.steps) {
+    if (std::abs(s.rpy_rad.x()) > 0.05 || std::abs(s.rpy_rad.y()) > 0.05) tilted = true;
+    // The sole lies on the plane: roll/pitch match the block's normal.
+    EXPECT_LT(std::abs(s.rpy_rad.x()), 0.25);
+    EXPECT_LT(std::abs(s.rpy_rad.y()), 0.25);
+  }
+  EXPECT_TRUE(tilted) << "the blocks span the whole way: some step must stand on a tilted top";
+}
+
+TEST(Planner, StepsOverAGap) {
+  const Problem p = scenes::gap(0.05);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  // No foot may touch the gap: checked by independent_check; and both sides are used.
+  bool near = false, far = false;
+  for (const auto& s : plan.steps) (s.region_id == 0 ? near : far) = true;
+  EXPECT_TRUE(near);
+  EXPECT_TRUE(far);
+}
+
+TEST(Planner, GapTooWideIsInfeasible) {
+  // 0.5 m of gap: farther than any Atlas step. The goal lies on the far floor.
+  const Problem p = scenes::gap(0.5);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible) << plan.message;
+  EXPECT_NE(plan.message.find("goal not reachable"), std::string::npos) << plan.message;
+  EXPECT_TRUE(plan.steps.empty());
+  EXPECT_LT(plan.solve_ms, 100.0);  // proven from the region graph, not by search
+}
+
+TEST(Planner, GoalBeyondMaxStepsIsNotReached) {
+  Problem p = scenes::flat(5.5, 0.0, 0.0);
+  PlannerParams params = test_params();
+  params.max_steps = 4;
+  const Plan plan = plan_footsteps(p, params);
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible) << status_name(plan.status);
+  EXPECT_NE(plan.message.find("within max_steps"), std::string::npos) << plan.message;
+}
+
+TEST(Planner, WarmStartAfterOneStepIsAsGoodAsCold) {
+  const Problem p = scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05);
+  const PlannerParams params = test_params();
+  const Plan first = plan_footsteps(p, params);
+  ASSERT_TRUE(has_plan(first));
+  Problem next = p;
+  const PlannedStep& s = first.steps.front();
+  (s.foot == Foot::kLeft ? next.start_left : next.start_right) = FootPose{s.p_W, s.rpy_rad.z()};
+  const Plan warm = plan_footsteps(next, params, &first.steps);
+  const Plan cold = plan_footsteps(next, params);
+  expect_reaches_goal(next, params, warm);
+  ASSERT_TRUE(has_plan(cold));
+  // Bellman: the rest of the first plan is feasible, so the re-plan is no worse than it
+  // minus its first step's share, and warm and cold agree within the optimality gap.
+  EXPECT_NEAR(warm.cost, cold.cost, 2 * params.relative_gap * cold.cost + 1e-6);
+  EXPECT_LT(warm.cost, first.cost);
+}
+
+TEST(Planner, EmptyRegionListIsInfeasible) {
+  Problem p = scenes::flat(1, 0, 0);
+  p.regions.clear();
+  const Plan plan = plan_footsteps(p, test_params());
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
+  EXPECT_NE(plan.message.find("empty region list"), std::string::npos);
+  EXPECT_TRUE(plan.steps.empty());
+}
+
+TEST(Planner, BadPolygonsAreIgnoredWithAReason) {
+  Problem p = scenes::flat(1.0, 0, 0);
+  RegionInput bowtie;  // a pentagram: every turn to the left, yet it winds twice
+  bowtie.id = 7;
+  for (int k = 0; k < 5; ++k) bowtie.polygon_W.emplace_back(3 + std::cos(k * 4 * M_PI / 5), std::sin(k * 4 * M_PI / 5), 0);
+  RegionInput line;  // zero area
+  line.id = 8;
+  line.polygon_W = {{3, 0, 0}, {4, 0, 0}, {5, 0, 0}};
+  RegionInput nan_region;
+  nan_region.id = 9;
+  nan_region.polygon_W = {{3, 0, 0}, {4, 0, std::nan("")}, {4, 1, 0}};
+  const RegionInput wall = scenes::rectangle(10, {3, 0, 0.5}, 1.0, 1.0, 60 * M_PI / 180);  // too steep
+  RegionInput l_shape;  // concave
+  l_shape.id = 11;
+  l_shape.polygon_W = {{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {1, 1, 0}, {1, 2, 0}, {0, 2, 0}};
+  std::vector<std::string> notes;
+  const auto regions = preprocess_regions({bowtie, line, nan_region, wall, l_shape}, test_params(), &notes);
+  EXPECT_TRUE(regions.empty());
+  ASSERT_EQ(notes.size(), 5u);
+  EXPECT_NE(notes[0].find("not convex"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("degenerate"), std::string::npos) << notes[1];
+  EXPECT_NE(notes[2].find("non-finite"), std::string::npos) << notes[2];
+  EXPECT_NE(notes[3].find("steeper"), std::string::npos) << notes[3];
+  EXPECT_NE(notes[4].find("not convex"), std::string::npos) << notes[4];
+  // Mixed into a good problem they do not stop the plan.
+  for (const auto& r : {bowtie, line, nan_region, wall, l_shape}) p.regions.push_back(r);
+  const Plan plan = plan_footsteps(p, test_params());
+  EXPECT_TRUE(has_plan(plan)) << plan.message;
+  EXPECT_NE(plan.message.find("ignored"), std::string::npos);
+}
+
+TEST(Planner, NanStartIsInfeasibleNotACrash) {
+  Problem p = scenes::flat(1, 0, 0);
+  p.start_left.p_W.x() = std::nan("");
+  const Plan plan = plan_footsteps(p, test_params());
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
+  EXPECT_NE(plan.message.find("not finite"), std::string::npos);
+}
+
+TEST(Planner, StartOnNoRegionIsInfeasible) {
+  Problem p = scenes::flat(1, 0, 0);
+  p.start_right.p_W = Eigen::Vector3d(20, 20, 0);
+  const Plan plan = plan_footsteps(p, test_params());
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
+  EXPECT_NE(plan.message.find("start right foot"), std::string::npos) << plan.message;
+}
+
+TEST(Planner, GoalOnNoRegionIsApproached) {
+  // The goal is beyond the floor's end (x = 6): the plan walks to the edge and says why.
+  Problem p = scenes::flat(1.0, 0, 0);
+  p.regions[0] = scenes::rectangle(0, {0.5, 0, 0}, 2.0, 2.0);  // floor x in [-0.5, 1.5]
+  p.goal.p_W = Eigen::Vector3d(2.5, 0, 0);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  ASSERT_TRUE(has_plan(plan)) << plan.message;
+  EXPECT_NE(plan.message.find("goal is on no walkable region"), std::string::npos);
+  EXPECT_EQ(independent_check(p, params, plan.steps), "");
+  EXPECT_GT(plan.steps.back().p_W.x(), 1.0);  // got to the far part of the floor
+}
+
+TEST(Planner, ValidatorRejectsBrokenPlans) {
+  const Problem p = scenes::flat(1.0, 0, 0);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  ASSERT_TRUE(has_plan(plan));
+  auto broken = plan.steps;
+  broken[0].p_W.x() += 0.5;  // beyond reach
+  EXPECT_NE(validate_plan(p, params, broken), "");
+  broken = plan.steps;
+  broken[1].foot = broken[0].foot;  // no alternation
+  EXPECT_NE(validate_plan(p, params, broken), "");
+  broken = plan.steps;
+  broken.back().p_W.y() += 2.5;  // off the floor
+  EXPECT_NE(validate_plan(p, params, broken), "");
+}

@@ -1,0 +1,77 @@
+// The banded interior-point QP against problems with known answers.
+#include "foothold/footstep_planner/banded_qp.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace foothold::footstep_planner;
+
+namespace {
+
+LinearForm form(std::initializer_list<std::pair<int, double>> terms, double constant) {
+  LinearForm f;
+  for (const auto& [i, c] : terms) f.add(i, c);
+  f.constant = constant;
+  return f;
+}
+
+}  // namespace
+
+TEST(BandedQp, ProjectsOntoABoxCorner) {
+  // min (x-3)² + (y+2)² s.t. x <= 1, y >= -1  ->  (1, -1), value 4 + 1.
+  BandedQp qp;
+  qp.reset(2, 1);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{1, 1.0}}, 2.0), 1.0);
+  qp.add_constraint(form({{0, 1.0}}, -1.0));
+  qp.add_constraint(form({{1, -1.0}}, -1.0));
+  ASSERT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  EXPECT_NEAR(qp.solution()[0], 1.0, 1e-6);
+  EXPECT_NEAR(qp.solution()[1], -1.0, 1e-6);
+  EXPECT_NEAR(qp.objective(), 5.0, 1e-6);
+  EXPECT_LE(qp.lower_bound(), qp.objective() + 1e-6);
+  EXPECT_GE(qp.lower_bound(), qp.objective() - 1e-4);
+}
+
+TEST(BandedQp, ChainMatchesTheClosedForm) {
+  // A chain x0..x9 pulled towards 0 at one end and 10 at the other, with differences
+  // penalised and every x_i <= 4: the unconstrained chain is linear 0.9..9.1-ish; the bound
+  // clips it. Check KKT: the solution is feasible and no cheaper feasible point nearby.
+  const int n = 10;
+  BandedQp qp;
+  qp.reset(n, 1);
+  qp.add_square(form({{0, 1.0}}, 0.0), 1.0);
+  qp.add_square(form({{n - 1, 1.0}}, -10.0), 1.0);
+  for (int i = 1; i < n; ++i) qp.add_square(form({{i, 1.0}, {i - 1, -1.0}}, 0.0), 1.0);
+  for (int i = 0; i < n; ++i) qp.add_constraint(form({{i, 1.0}}, -4.0));
+  ASSERT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  const auto v = qp.solution();
+  for (int i = 0; i < n; ++i) EXPECT_LE(v[i], 4.0 + 1e-7);
+  // With the end at 4 the optimum puts the rest on the line from 0-ish: all differences equal.
+  EXPECT_NEAR(v[n - 1], 4.0, 1e-6);
+  for (int i = 1; i < n - 1; ++i) EXPECT_NEAR(v[i + 1] - v[i], v[1] - v[0], 1e-5);
+}
+
+TEST(BandedQp, DetectsInfeasibility) {
+  // x <= 1 and x >= 2.
+  BandedQp qp;
+  qp.reset(1, 0);
+  qp.add_square(form({{0, 1.0}}, 0.0), 1.0);
+  qp.add_constraint(form({{0, 1.0}}, -1.0));
+  qp.add_constraint(form({{0, -1.0}}, 2.0));
+  EXPECT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kInfeasible);
+}
+
+TEST(BandedQp, StopsAtTheCutoffWithAValidBound) {
+  // Optimum 5 (first test); a cutoff of 3 must be proven exceeded.
+  BandedQp qp;
+  qp.reset(2, 1);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{1, 1.0}}, 2.0), 1.0);
+  qp.add_constraint(form({{0, 1.0}}, -1.0));
+  qp.add_constraint(form({{1, -1.0}}, -1.0));
+  EXPECT_EQ(qp.solve(3.0), QpResult::kCutoff);
+  EXPECT_GE(qp.lower_bound(), 3.0);
+  EXPECT_LE(qp.lower_bound(), 5.0 + 1e-9);
+}
