@@ -1,0 +1,40 @@
+# terrain-segmentation: thesis Algorithm 1 + 2 (see README.md).
+
+# The algorithm, with no LCM inside.
+add_library(foothold_terrain_segmentation
+  src/voxel_grid.cpp
+  src/neighborhoods.cpp
+  src/plane.cpp
+  src/ground.cpp
+  src/robust_normal_estimator.cpp
+  src/region_grower.cpp
+  src/polygon_fitting.cpp
+  src/terrain_segmenter.cpp
+  src/regions_json.cpp
+  src/render.cpp)
+# The per-point loops of the normals sum floats (plane scores, covariances); letting the compiler
+# reassociate those sums is what lets it vectorize them (it halved the normals stage).
+set_source_files_properties(src/robust_normal_estimator.cpp PROPERTIES
+  COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math")
+target_include_directories(foothold_terrain_segmentation PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_include_directories(foothold_terrain_segmentation SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(foothold_terrain_segmentation PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+
+# The LCM service, regions -> foothold.planar_region_list_t, and the YAML config -> options.
+add_library(foothold_terrain_segmentation_io src/lcm_regions.cpp src/options_config.cpp
+  src/segmentation_service.cpp)
+target_link_libraries(foothold_terrain_segmentation_io PUBLIC foothold_terrain_segmentation foothold_common)
+
+add_executable(terrain-segmentation main.cpp)
+target_link_libraries(terrain-segmentation PRIVATE foothold_terrain_segmentation_io foothold_common_pcl
+  ${OpenCV_LIBS})
+
+# The benchmark compares against PCL's own normal estimation + region growing.
+find_package(PCL REQUIRED COMPONENTS common io kdtree search features segmentation filters)
+add_executable(terrain-segmentation-bench bench.cpp)
+target_include_directories(terrain-segmentation-bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(terrain-segmentation-bench PRIVATE ${PCL_DEFINITIONS}
+  FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+target_link_libraries(terrain-segmentation-bench PRIVATE foothold_terrain_segmentation_io
+  foothold_common_pcl ${PCL_LIBRARIES})

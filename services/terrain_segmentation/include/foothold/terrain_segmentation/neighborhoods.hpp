@@ -1,0 +1,34 @@
+// Bounded neighbourhoods for the normals (step 3) and region growing (step 5).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "foothold/terrain_segmentation/options.hpp"
+
+namespace foothold::terrain_segmentation {
+
+/// For each point, up to `stride` other points within the radius, nearest first (to within
+/// one of 8 rings of equal area).
+struct Neighborhoods {
+  int stride = 0;
+  std::vector<uint32_t> index;   // point i's neighbours: index[i * stride + 0 .. count[i])
+  std::vector<uint16_t> count;
+
+  const uint32_t* of(std::size_t i) const { return index.data() + i * static_cast<std::size_t>(stride); }
+  int size_of(std::size_t i) const { return count[i]; }
+};
+
+/// Reorders *points by vertical column of cells of edge radius_m, then by height (so that
+/// neighbours lie close in memory), then finds every point's neighbours within radius_m among
+/// the 3 x 3 surrounding columns and the heights within one cell. Where more than
+/// max_neighbors qualify, an even subsample of them is kept (it still covers the whole ball):
+/// the nearest few alone would span a millimetre-scale patch near the sensor, too small for a
+/// normal on centimetre LIDAR noise. Cost per point is bounded (dense neighbourhoods are
+/// scanned with a stride); no allocation per point.
+Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
+                                  const SegmentationOptions::Neighborhood& options, int threads);
+
+}  // namespace foothold::terrain_segmentation

@@ -1,0 +1,97 @@
+// Every parameter of terrain segmentation (thesis Algorithm 1 and 2), in one struct.
+// Defaults marked "thesis" are the values of Marion's thesis (Sec. 3 and 4.1.1); the others
+// were chosen on the real terrain_med.pcd and the simulator's sweeps and are documented here.
+#pragma once
+
+#include <cstddef>
+
+namespace foothold::terrain_segmentation {
+
+struct SegmentationOptions {
+  /// Worker threads for the per-point stages (the target machine has two cores).
+  int threads = 2;
+
+  /// Optional horizontal crop around the stance frame, applied before anything else.
+  struct Crop {
+    double radius_m = 0.0;  // 0: no crop
+  } crop;
+
+  /// Step 1: voxel-grid downsampling (one centroid per occupied voxel).
+  struct Voxel {
+    double leaf_m = 0.005;                 // thesis: 0.5 cm
+    std::size_t max_points = 1'000'000;    // after downsampling; the leaf doubles until it fits
+    std::size_t max_input_points = 50'000'000;  // larger inputs are refused
+  } voxel;
+
+  /// Without a known gravity direction, "up" is the normal of the dominant plane (RANSAC).
+  struct Up {
+    int iterations = 300;
+    double inlier_m = 0.02;         // point-to-plane distance counted as support
+    double max_tilt_deg = 45.0;     // candidate planes tilted more than this from the cloud's z are ignored
+    int sample_points = 4000;       // RANSAC runs on an evenly strided subset of this size
+  } up;
+
+  /// Step 2: ground removal. z5 = `percentile` of the heights; RANSAC plane among the points
+  /// within z5 +- band_m; every point within inlier_m of that plane is removed.
+  struct Ground {
+    enum class Mode {
+      kBand,    // thesis: RANSAC only among the points near z5
+      kNoBand,  // RANSAC on all points, for sloped ground
+      kOff,     // keep the ground
+    };
+    Mode mode = Mode::kBand;
+    double percentile = 0.05;       // thesis: 5th percentile
+    double band_m = 0.05;           // thesis: 5 cm
+    double inlier_m = 0.02;         // removed when closer than this to the ground plane
+    double max_tilt_deg = 20.0;     // ground planes tilted more than this from up are rejected
+    int iterations = 200;
+    int sample_points = 4000;
+    bool report_as_region = false;  // also output the ground (its outline wraps the blocks)
+  } ground;
+
+  /// Neighbourhoods shared by the normals (step 3) and region growing (step 5).
+  struct Neighborhood {
+    double radius_m = 0.05;   // thesis: 5 cm
+    int max_neighbors = 24;   // dense neighbourhoods are subsampled, evenly over the ball
+  } neighborhood;
+
+  /// Step 3: robust normals. For each point: `ransac_iterations` planes through the point and
+  /// two random neighbours; the one that explains the neighbours best wins (MSAC: residuals
+  /// truncated at inlier_m, which beats a plain count beside edges), and its inliers within
+  /// inlier_m get a least-squares fit. robust = false gives plain least-squares (PCA) normals.
+  struct Normals {
+    bool robust = true;
+    int ransac_iterations = 12;
+    double inlier_m = 0.01;
+    /// Stop early once a plane explains this fraction of the neighbourhood (flat interior).
+    double early_exit_fraction = 0.9;
+    int min_neighbors = 5;    // fewer: the point gets no normal and is filtered out
+  } normals;
+
+  /// Step 4: keep points whose normal is within max_angle_deg of up.
+  struct Filter {
+    bool enabled = true;            // false: keep every plane, walls included
+    double max_angle_deg = 25.0;    // thesis: 25 deg
+  } filter;
+
+  /// Step 5: planar region growing (Algorithm 2).
+  struct Grow {
+    double max_plane_distance_m = 0.015;  // eps_d: neighbour to current plane estimate
+    double max_angle_deg = 10.0;          // eps_a: neighbour normal to plane normal
+    int min_points = 40;                  // smaller regions are discarded
+  } grow;
+
+  /// Step 6: polygons.
+  struct Polygons {
+    double min_area_m2 = 0.01;       // regions whose hull is smaller are dropped
+    double min_width_m = 0.05;       // ... and regions whose rectangle is narrower (single far
+                                     // scan lines: no foot fits)
+    double alpha_m = 0.05;           // alpha-shape radius of the concave outline
+    double outline_resolution_m = 0.005;  // raster cell of the outline computation
+    double simplify_m = 0.01;        // outline simplification tolerance
+    double notch_depth_m = 0.06;     // tau (thesis 4.1.1): deeper notches split the region
+    double min_piece_area_m2 = 0.005;  // convex pieces smaller than this are dropped
+  } polygons;
+};
+
+}  // namespace foothold::terrain_segmentation

@@ -1,0 +1,41 @@
+// Step 5 of Algorithm 1: planar region growing (thesis Algorithm 2).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "foothold/terrain_segmentation/neighborhoods.hpp"
+#include "foothold/terrain_segmentation/options.hpp"
+#include "foothold/terrain_segmentation/plane.hpp"
+
+namespace foothold::terrain_segmentation {
+
+struct GrownRegion {
+  std::vector<uint32_t> points;   // indices into the grown cloud
+  Plane plane;                    // least-squares plane of those points, normal toward +z
+  float rms_m = 0.0f;
+};
+
+class RegionGrower {
+ public:
+  explicit RegionGrower(const SegmentationOptions::Grow& options) : options_(options) {}
+
+  /// Seeds at the flattest unlabelled point (lowest residual), then visits the neighbours of
+  /// each accepted point, nearest first, accepting a neighbour when it is within
+  /// max_plane_distance_m of the current plane estimate and its normal within max_angle_deg
+  /// of the plane's; the estimate is updated as points join. Only points with eligible[i]
+  /// take part. labels (resized to points.size()) gets each point's region index or
+  /// kLabelNone. Regions under min_points are discarded (their points stay unlabelled).
+  std::vector<GrownRegion> grow(const std::vector<Eigen::Vector3f>& points,
+                                const std::vector<Eigen::Vector3f>& normals,
+                                const std::vector<float>& residual_m,
+                                const std::vector<uint8_t>& eligible,
+                                const Neighborhoods& neighbors, std::vector<int>* labels) const;
+
+ private:
+  SegmentationOptions::Grow options_;
+};
+
+}  // namespace foothold::terrain_segmentation

@@ -1,0 +1,70 @@
+// The LCM face of terrain segmentation.
+//   in:  LIDAR_SWEEP_CLOUD and/or STEREO_FUSED_CLOUD (bot_core.pointcloud_t, world frame),
+//        EST_ROBOT_STATE (bot_core.robot_state_t), SEGMENTATION_REQUEST
+//        (foothold.segmentation_request_t)
+//   out: TERRAIN_REGIONS (foothold.planar_region_list_t): after every new cloud (request_id 0)
+//        when segment_every_cloud, and once per request, with its request_id.
+#pragma once
+
+#include <foothold/common/config.hpp>
+#include <foothold/common/lcm_node.hpp>
+
+#include <bot_core/pointcloud_t.hpp>
+#include <bot_core/robot_state_t.hpp>
+#include <foothold/segmentation_request_t.hpp>
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "foothold/terrain_segmentation/options.hpp"
+
+namespace foothold::terrain_segmentation {
+
+struct ServiceOptions {
+  enum class Source { kLidar, kStereo, kBoth };
+  Source source = Source::kLidar;          // which clouds to segment unsolicited, and by default
+  std::string lidar_channel = "LIDAR_SWEEP_CLOUD";
+  std::string stereo_channel = "STEREO_FUSED_CLOUD";
+  std::string state_channel = "EST_ROBOT_STATE";
+  std::string request_channel = "SEGMENTATION_REQUEST";
+  std::string output_channel = "TERRAIN_REGIONS";
+  bool segment_every_cloud = true;
+  std::size_t max_cloud_points = 10'000'000;  // larger clouds are dropped at the boundary
+  std::string lcm_url;                        // empty: LCM_DEFAULT_URL
+};
+
+/// Reads `service.` keys (source: lidar | stereo | both, channel names, segment_every_cloud).
+ServiceOptions service_options_from_config(const Config& config);
+
+class SegmentationService {
+ public:
+  SegmentationService(const SegmentationOptions& options, const ServiceOptions& service);
+  /// Runs until SIGINT/SIGTERM; returns the exit status.
+  int run();
+
+ private:
+  struct StoredCloud {
+    int64_t utime = 0;
+    std::vector<Eigen::Vector3f> points_W;
+  };
+  void CloudReceived(ServiceOptions::Source source, const bot_core::pointcloud_t& msg);
+  void StateReceived(const bot_core::robot_state_t& msg);
+  void RequestReceived(const foothold::segmentation_request_t& msg);
+  /// Answers the pending request if a cloud new enough for it has arrived.
+  void AnswerPendingRequest();
+  void SegmentAndPublish(const StoredCloud& cloud, int64_t request_id, const Eigen::Isometry3d& X_WS);
+  const StoredCloud* LatestCloud(int8_t request_source) const;
+
+  SegmentationOptions options_;
+  ServiceOptions service_;
+  LcmNode node_;
+  StoredCloud lidar_, stereo_;
+  std::optional<Eigen::Isometry3d> X_WS_from_state_;  // pelvis position, heading only
+  std::optional<foothold::segmentation_request_t> pending_;
+};
+
+}  // namespace foothold::terrain_segmentation

@@ -1,0 +1,389 @@
+#include "foothold/terrain_segmentation/polygon_fitting.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace foothold::terrain_segmentation {
+namespace {
+
+inline float cross2(const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+inline Eigen::Vector2f perp(const Eigen::Vector2f& v) { return Eigen::Vector2f(-v.y(), v.x()); }
+
+// Segments a-b and c-d cross at a point interior to both.
+bool segments_cross(const Eigen::Vector2f& a, const Eigen::Vector2f& b, const Eigen::Vector2f& c,
+                    const Eigen::Vector2f& d) {
+  const float d1 = cross2(b - a, c - a), d2 = cross2(b - a, d - a);
+  const float d3 = cross2(d - c, a - c), d4 = cross2(d - c, b - c);
+  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+bool inside(const Polygon2& polygon, const Eigen::Vector2f& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Eigen::Vector2f& a = polygon[i];
+    const Eigen::Vector2f& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+// Indices of the convex hull vertices of `polygon`, CCW (monotone chain on indices).
+std::vector<int> hull_indices(const Polygon2& polygon) {
+  std::vector<int> order(polygon.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return polygon[a].x() < polygon[b].x() || (polygon[a].x() == polygon[b].x() && polygon[a].y() < polygon[b].y());
+  });
+  std::vector<int> hull(2 * order.size());
+  std::size_t k = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::size_t floor = k;
+    for (std::size_t t = 0; t < order.size(); ++t) {
+      const int i = pass == 0 ? order[t] : order[order.size() - 1 - t];
+      while (k >= floor + 2 &&
+             cross2(polygon[hull[k - 1]] - polygon[hull[k - 2]], polygon[i] - polygon[hull[k - 2]]) <= 0) {
+        --k;
+      }
+      hull[k++] = i;
+    }
+    --k;  // the last point of each chain starts the other
+  }
+  hull.resize(k);
+  return hull;
+}
+
+// Marks (255) every pixel within radius_px of a seed in a rows x cols image. A disc is a stack
+// of horizontal runs, so each seed adds 2 * radius_px + 1 runs to a per-row difference array:
+// cost seeds x diameter + pixels. (cv::distanceTransform took 0.5 ms on a 120 px square, and
+// morphology with a disc kernel pixels x kernel area: 15 % of the whole segmentation.)
+cv::Mat dilate_by_disc(const std::vector<cv::Point>& seeds, int radius_px, int rows, int cols) {
+  std::vector<int> half_width(static_cast<std::size_t>(2 * radius_px + 1));
+  for (int dy = -radius_px; dy <= radius_px; ++dy) {
+    half_width[static_cast<std::size_t>(dy + radius_px)] =
+        static_cast<int>(std::floor(std::sqrt(static_cast<double>(radius_px * radius_px - dy * dy))));
+  }
+  cv::Mat_<int> runs = cv::Mat_<int>::zeros(rows, cols + 1);
+  for (const cv::Point& seed : seeds) {
+    for (int dy = -radius_px; dy <= radius_px; ++dy) {
+      const int r = seed.y + dy;
+      if (r < 0 || r >= rows) continue;
+      const int w = half_width[static_cast<std::size_t>(dy + radius_px)];
+      ++runs(r, std::max(0, seed.x - w));
+      --runs(r, std::min(cols - 1, seed.x + w) + 1);
+    }
+  }
+  cv::Mat out(rows, cols, CV_8UC1);
+  for (int r = 0; r < rows; ++r) {
+    const int* run = runs[r];
+    uint8_t* row = out.ptr<uint8_t>(r);
+    int depth = 0;
+    for (int c = 0; c < cols; ++c) {
+      depth += run[c];
+      row[c] = depth > 0 ? 255 : 0;
+    }
+  }
+  return out;
+}
+
+constexpr int kMaxDecompositionDepth = 12;
+
+void decompose(const Polygon2& polygon, double notch_depth_m, double min_piece_area_m2, int depth,
+               std::vector<Polygon2>* pieces) {
+  const int n = static_cast<int>(polygon.size());
+  if (n < 3 || std::abs(signed_area(polygon)) < min_piece_area_m2) return;
+  const std::vector<int> hull = hull_indices(polygon);
+  if (hull.size() < 3) return;
+
+  // Deepest notch: the polygon vertex farthest inside the hull edge that bridges its pocket.
+  int notch = -1;
+  float notch_depth = 0;
+  for (std::size_t h = 0; h < hull.size(); ++h) {
+    const int a = hull[h], b = hull[(h + 1) % hull.size()];
+    const Eigen::Vector2f edge = polygon[b] - polygon[a];
+    const float length = edge.norm();
+    if (!(length > 0)) continue;
+    for (int v = (a + 1) % n; v != b; v = (v + 1) % n) {
+      const float inset = cross2(edge, polygon[v] - polygon[a]) / length;
+      if (inset > notch_depth) {
+        notch_depth = inset;
+        notch = v;
+      }
+    }
+  }
+  if (notch < 0 || notch_depth <= notch_depth_m || depth >= kMaxDecompositionDepth) {
+    Polygon2 piece = convex_hull(polygon);
+    if (piece.size() >= 3 && signed_area(piece) >= min_piece_area_m2) pieces->push_back(std::move(piece));
+    return;
+  }
+
+  // Cut from the notch along the shortest interior diagonal, preferring diagonals that leave
+  // both angles at the notch convex (the direction lies between the incoming edge's
+  // continuation and the outgoing edge reversed) and ending at another notch.
+  const Eigen::Vector2f& r = polygon[notch];
+  const Eigen::Vector2f e_in = r - polygon[(notch + n - 1) % n];
+  const Eigen::Vector2f e_out = polygon[(notch + 1) % n] - r;
+  int best = -1;
+  float best_score = std::numeric_limits<float>::infinity();
+  for (int v = 0; v < n; ++v) {
+    if (v == notch || v == (notch + 1) % n || v == (notch + n - 1) % n) continue;
+    const Eigen::Vector2f& q = polygon[v];
+    bool crosses = false;
+    for (int e = 0; e < n && !crosses; ++e) {
+      const int f = (e + 1) % n;
+      if (e == notch || f == notch || e == v || f == v) continue;
+      crosses = segments_cross(r, q, polygon[e], polygon[f]);
+    }
+    if (crosses || !inside(polygon, 0.5f * (r + q))) continue;
+    const Eigen::Vector2f d = q - r;
+    const bool resolves = cross2(e_in, d) >= 0 && cross2(d, -e_out) >= 0;
+    const Eigen::Vector2f v_in = q - polygon[(v + n - 1) % n];
+    const Eigen::Vector2f v_out = polygon[(v + 1) % n] - q;
+    const bool ends_at_notch = cross2(v_in, v_out) < 0;
+    const float score = d.norm() * (resolves ? 1.0f : 4.0f) * (ends_at_notch ? 0.7f : 1.0f);
+    if (score < best_score) {
+      best_score = score;
+      best = v;
+    }
+  }
+  if (best < 0) {
+    Polygon2 piece = convex_hull(polygon);
+    if (piece.size() >= 3 && signed_area(piece) >= min_piece_area_m2) pieces->push_back(std::move(piece));
+    return;
+  }
+  Polygon2 first, second;
+  for (int v = notch;; v = (v + 1) % n) {
+    first.push_back(polygon[v]);
+    if (v == best) break;
+  }
+  for (int v = best;; v = (v + 1) % n) {
+    second.push_back(polygon[v]);
+    if (v == notch) break;
+  }
+  decompose(first, notch_depth_m, min_piece_area_m2, depth + 1, pieces);
+  decompose(second, notch_depth_m, min_piece_area_m2, depth + 1, pieces);
+}
+
+}  // namespace
+
+double signed_area(const Polygon2& polygon) {
+  double twice = 0;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    twice += static_cast<double>(polygon[j].x()) * polygon[i].y() -
+             static_cast<double>(polygon[i].x()) * polygon[j].y();
+  }
+  return polygon.size() < 3 ? 0.0 : 0.5 * twice;
+}
+
+Polygon2 convex_hull(Polygon2 points) {
+  std::sort(points.begin(), points.end(), [](const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  if (points.size() < 3) return points;
+  Polygon2 hull(2 * points.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    while (k >= 2 && cross2(hull[k - 1] - hull[k - 2], points[i] - hull[k - 2]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross2(hull[k - 1] - hull[k - 2], points[i] - hull[k - 2]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+Polygon2 Rectangle2::corners() const {
+  const Eigen::Vector2f x = 0.5f * size.x() * axis_x;
+  const Eigen::Vector2f y = 0.5f * size.y() * perp(axis_x);
+  return {center - x - y, center + x - y, center + x + y, center - x + y};
+}
+
+Rectangle2 min_area_rectangle(const Polygon2& hull, const Eigen::Vector2f& preferred_x) {
+  Rectangle2 best;
+  const std::size_t h = hull.size();
+  if (h < 3) return best;
+  auto at = [&](std::size_t i) -> const Eigen::Vector2f& { return hull[i % h]; };
+  // Unwrapped vertex counters: right (max along the edge), top (max across), left (min along).
+  std::size_t right = 1, top = 1, left = 1;
+  double best_area = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < h; ++i) {
+    const Eigen::Vector2f base = at(i);
+    const Eigen::Vector2f edge = at(i + 1) - base;
+    const float length = edge.norm();
+    if (!(length > 0)) continue;
+    const Eigen::Vector2f u = edge / length;
+    const Eigen::Vector2f v = perp(u);  // into the CCW hull
+    right = std::max(right, i + 1);
+    while (right < i + h && u.dot(at(right + 1) - at(right)) > 0) ++right;
+    top = std::max(top, right);
+    while (top < i + h && v.dot(at(top + 1) - at(top)) > 0) ++top;
+    left = std::max(left, top);
+    while (left < i + h && u.dot(at(left + 1) - at(left)) < 0) ++left;
+    const float max_u = u.dot(at(right) - base);
+    const float min_u = u.dot(at(left) - base);
+    const float height = v.dot(at(top) - base);
+    const double area = static_cast<double>(max_u - min_u) * height;
+    if (area < best_area) {
+      best_area = area;
+      best.axis_x = u;
+      best.size = Eigen::Vector2f(max_u - min_u, height);
+      best.center = base + 0.5f * (max_u + min_u) * u + 0.5f * height * v;
+    }
+  }
+  // Of the four edge directions, X is the one closest to the preferred direction.
+  const Eigen::Vector2f u = best.axis_x, v = perp(u);
+  const Eigen::Vector2f candidates[4] = {u, v, -u, -v};
+  int choice = 0;
+  for (int c = 1; c < 4; ++c) {
+    if (candidates[c].dot(preferred_x) > candidates[choice].dot(preferred_x)) choice = c;
+  }
+  best.axis_x = candidates[choice];
+  if (choice % 2 == 1) best.size = Eigen::Vector2f(best.size.y(), best.size.x());
+  return best;
+}
+
+Polygon2 concave_outline(const Polygon2& points, double alpha_m, double resolution_m,
+                         double simplify_m) {
+  if (points.size() < 3) return {};
+  Eigen::Vector2f lo = points.front(), hi = points.front();
+  for (const Eigen::Vector2f& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // Keep the raster bounded (a 10 m ground region at 5 mm would be 4 Mpx): coarsen instead.
+  constexpr double kMaxSide = 1500;
+  const double extent = std::max(hi.x() - lo.x(), hi.y() - lo.y()) + 2.0 * alpha_m;
+  const double resolution = std::max(resolution_m, extent / kMaxSide);
+  const double pad = alpha_m + 2.0 * resolution;
+  const int cols = static_cast<int>(std::ceil((hi.x() - lo.x() + 2 * pad) / resolution)) + 1;
+  const int rows = static_cast<int>(std::ceil((hi.y() - lo.y() + 2 * pad) / resolution)) + 1;
+  cv::Mat raster = cv::Mat::zeros(rows, cols, CV_8UC1);
+  const double origin_x = lo.x() - pad, origin_y = lo.y() - pad;
+  for (const Eigen::Vector2f& p : points) {
+    const int c = static_cast<int>((p.x() - origin_x) / resolution);
+    const int r = static_cast<int>((p.y() - origin_y) / resolution);
+    raster.at<uint8_t>(r, c) = 255;
+  }
+  // Closing = dilation by the disc, then erosion, which is the complement of dilating the
+  // complement; the complement's dilation only needs its pixels that touch the set.
+  const int radius_px = std::max(1, static_cast<int>(std::lround(alpha_m / resolution)));
+  std::vector<cv::Point> seeds;
+  seeds.reserve(points.size());
+  for (int r = 0; r < rows; ++r) {
+    const uint8_t* row = raster.ptr<uint8_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      if (row[c]) seeds.emplace_back(c, r);
+    }
+  }
+  const cv::Mat dilated = dilate_by_disc(seeds, radius_px, rows, cols);
+  seeds.clear();
+  for (int r = 1; r + 1 < rows; ++r) {
+    const uint8_t* above = dilated.ptr<uint8_t>(r - 1);
+    const uint8_t* row = dilated.ptr<uint8_t>(r);
+    const uint8_t* below = dilated.ptr<uint8_t>(r + 1);
+    for (int c = 1; c + 1 < cols; ++c) {
+      if (!row[c] && (row[c - 1] | row[c + 1] | above[c] | below[c])) seeds.emplace_back(c, r);
+    }
+  }
+  raster = dilated & ~dilate_by_disc(seeds, radius_px, rows, cols);
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(raster, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  if (contours.empty()) return {};
+  std::size_t largest = 0;
+  double largest_area = -1;
+  for (std::size_t c = 0; c < contours.size(); ++c) {
+    const double area = cv::contourArea(contours[c]);
+    if (area > largest_area) {
+      largest_area = area;
+      largest = c;
+    }
+  }
+  std::vector<cv::Point> simplified;
+  cv::approxPolyDP(contours[largest], simplified, simplify_m / resolution, true);
+  Polygon2 outline;
+  outline.reserve(simplified.size());
+  for (const cv::Point& q : simplified) {
+    outline.emplace_back(static_cast<float>(origin_x + (q.x + 0.5) * resolution),
+                         static_cast<float>(origin_y + (q.y + 0.5) * resolution));
+  }
+  if (outline.size() < 3) return {};
+  // Rows grow with y, so the raster keeps the plane's handedness; only the tracing direction
+  // needs fixing.
+  if (signed_area(outline) < 0) std::reverse(outline.begin(), outline.end());
+  return outline;
+}
+
+std::vector<Polygon2> convex_decomposition(const Polygon2& polygon, double notch_depth_m,
+                                           double min_piece_area_m2) {
+  std::vector<Polygon2> pieces;
+  decompose(polygon, notch_depth_m, min_piece_area_m2, 0, &pieces);
+  return pieces;
+}
+
+bool PolygonFitter::fit(const std::vector<Eigen::Vector3f>& points,
+                        const std::vector<uint32_t>& indices, const Plane& plane,
+                        const Eigen::Vector3f& stance_x, PlanarRegion* region) const {
+  if (indices.size() < 3) return false;
+  const Eigen::Vector3f n = plane.normal;
+  Eigen::Vector3f e1 = stance_x - stance_x.dot(n) * n;
+  if (e1.norm() < 1e-3f) e1 = n.unitOrthogonal();
+  e1.normalize();
+  const Eigen::Vector3f e2 = n.cross(e1);
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (uint32_t i : indices) centroid += points[i];
+  centroid /= static_cast<float>(indices.size());
+  const Eigen::Vector3f origin = centroid - plane.distance(centroid) * n;
+
+  Polygon2 projected;
+  projected.reserve(indices.size());
+  for (uint32_t i : indices) {
+    const Eigen::Vector3f q = points[i] - origin;
+    projected.emplace_back(e1.dot(q), e2.dot(q));
+  }
+  const Polygon2 hull = convex_hull(projected);
+  if (hull.size() < 3 || signed_area(hull) < options_.min_area_m2) return false;
+
+  auto lift = [&](const Eigen::Vector2f& q) -> Eigen::Vector3f { return origin + q.x() * e1 + q.y() * e2; };
+  auto lift_all = [&](const Polygon2& polygon) {
+    Polygon3 out;
+    out.reserve(polygon.size());
+    for (const Eigen::Vector2f& q : polygon) out.push_back(lift(q));
+    return out;
+  };
+
+  const Rectangle2 rectangle = min_area_rectangle(hull, Eigen::Vector2f::UnitX());
+  if (rectangle.size.minCoeff() < options_.min_width_m) return false;
+  Polygon2 outline = concave_outline(projected, options_.alpha_m, options_.outline_resolution_m,
+                                     options_.simplify_m);
+  if (outline.size() < 3) outline = hull;
+  std::vector<Polygon2> pieces =
+      convex_decomposition(outline, options_.notch_depth_m, options_.min_piece_area_m2);
+  if (pieces.empty()) pieces.push_back(hull);
+
+  region->normal = n;
+  region->d = plane.d;
+  region->hull = lift_all(hull);
+  region->rectangle = lift_all(rectangle.corners());
+  const Eigen::Vector3f x_axis = rectangle.axis_x.x() * e1 + rectangle.axis_x.y() * e2;
+  region->R_rectangle.col(0) = x_axis;
+  region->R_rectangle.col(1) = n.cross(x_axis);
+  region->R_rectangle.col(2) = n;
+  region->rectangle_center = lift(rectangle.center);
+  region->rectangle_size_m = rectangle.size;
+  region->outline = lift_all(outline);
+  region->convex_pieces.clear();
+  for (const Polygon2& piece : pieces) region->convex_pieces.push_back(lift_all(piece));
+  return true;
+}
+
+}  // namespace foothold::terrain_segmentation

@@ -1,0 +1,195 @@
+#include "foothold/terrain_segmentation/robust_normal_estimator.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "foothold/terrain_segmentation/parallel.hpp"
+
+namespace foothold::terrain_segmentation {
+namespace {
+
+// Sampled triangles must span at least this fraction of the squared radius (|a x b|).
+constexpr float kMinTriangleFraction = 0.05f;
+
+inline uint32_t next_random(uint32_t* state) {
+  uint32_t x = *state;
+  x ^= x << 13;
+  x ^= x >> 17;
+  x ^= x << 5;
+  *state = x;
+  return x;
+}
+
+// Least-squares plane (unit normal, and offset: normal . centroid) of the neighbour offsets
+// (x, y, z)[0..n) within `band` of the plane select . q = select_offset (all of them when
+// select is zero), plus the query point itself (the origin). Weights are 0/1 masks so the loop vectorizes. False when
+// degenerate. The smallest eigenvector of the 3x3 covariance C comes from its adjugate,
+// adj(C) = sum over eigenpairs of (product of the two other eigenvalues) v v^T, which is
+// dominated by the smallest one's v for planar sets; two power steps with adj(C) sharpen it.
+// That is a fifth of the cost of Eigen's closed-form solver (cubic roots through atan2/cos),
+// which took 9 % of the whole segmentation.
+bool least_squares_normal(const float* xs, const float* ys, const float* zs, int n,
+                          const Eigen::Vector3f& select, float select_offset, float band,
+                          Eigen::Vector3f* normal, float* offset, float* rms_m) {
+  const float sx = select.x(), sy = select.y(), sz = select.z();
+  const float band_sq = select.squaredNorm() > 0 ? band * band : std::numeric_limits<float>::infinity();
+  float w = 1, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+  for (int j = 0; j < n; ++j) {
+    const float d = sx * xs[j] + sy * ys[j] + sz * zs[j] - select_offset;
+    const float m = d * d < band_sq ? 1.0f : 0.0f;
+    const float mx = m * xs[j], my = m * ys[j], mz = m * zs[j];
+    w += m;
+    x += mx;
+    y += my;
+    z += mz;
+    xx += mx * xs[j];
+    xy += mx * ys[j];
+    xz += mx * zs[j];
+    yy += my * ys[j];
+    yz += my * zs[j];
+    zz += mz * zs[j];
+  }
+  if (w < 3) return false;
+  const Eigen::Vector3d mean = Eigen::Vector3d(x, y, z) / w;
+  Eigen::Matrix3d C;
+  C << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+  C = C / w - mean * mean.transpose();
+  Eigen::Matrix3d adj;
+  adj(0, 0) = C(1, 1) * C(2, 2) - C(1, 2) * C(1, 2);
+  adj(1, 1) = C(0, 0) * C(2, 2) - C(0, 2) * C(0, 2);
+  adj(2, 2) = C(0, 0) * C(1, 1) - C(0, 1) * C(0, 1);
+  adj(0, 1) = adj(1, 0) = C(0, 2) * C(1, 2) - C(0, 1) * C(2, 2);
+  adj(0, 2) = adj(2, 0) = C(0, 1) * C(1, 2) - C(0, 2) * C(1, 1);
+  adj(1, 2) = adj(2, 1) = C(0, 1) * C(0, 2) - C(0, 0) * C(1, 2);
+  int column = 0;
+  for (int c = 1; c < 3; ++c) {
+    if (adj.col(c).squaredNorm() > adj.col(column).squaredNorm()) column = c;
+  }
+  const double trace = C.trace();
+  // Collinear or coincident points: two eigenvalues ~0 make the adjugate vanish.
+  if (!(adj.col(column).norm() > 1e-6 * trace * trace) || !(trace > 1e-12)) return false;
+  Eigen::Vector3d v = adj.col(column).normalized();
+  for (int step = 0; step < 2; ++step) v = (adj * v).normalized();
+  if (v.z() < 0) v = -v;
+  *normal = v.cast<float>();
+  *offset = static_cast<float>(v.dot(mean));
+  *rms_m = static_cast<float>(std::sqrt(std::max(0.0, v.dot(C * v))));
+  return true;
+}
+
+}  // namespace
+
+void RobustNormalEstimator::estimate(const std::vector<Eigen::Vector3f>& points,
+                                     const Neighborhoods& neighbors,
+                                     std::vector<Eigen::Vector3f>* normals,
+                                     std::vector<float>* residual_m) const {
+  const std::size_t n = points.size();
+  normals->assign(n, Eigen::Vector3f::Zero());
+  residual_m->assign(n, std::numeric_limits<float>::infinity());
+  const float threshold = static_cast<float>(options_.inlier_m);
+  const float threshold_sq = threshold * threshold;
+  const int min_neighbors = std::max(2, options_.min_neighbors);
+  const float radius_sq = static_cast<float>(radius_m_ * radius_m_);
+
+  parallel_for(n, threads_, 1024, [&](std::size_t begin, std::size_t end, int) {
+    // Neighbour offsets as separate x, y, z arrays so the scoring loop vectorizes.
+    const std::size_t stride = static_cast<std::size_t>(neighbors.stride);
+    std::vector<float> xs(stride), ys(stride), zs(stride);
+    for (std::size_t i = begin; i < end; ++i) {
+      const int count = neighbors.size_of(i);
+      if (count < min_neighbors) continue;
+      const uint32_t* ids = neighbors.of(i);
+      const Eigen::Vector3f p = points[i];
+      for (int j = 0; j < count; ++j) {
+        const Eigen::Vector3f q = points[ids[j]] - p;
+        xs[j] = q.x();
+        ys[j] = q.y();
+        zs[j] = q.z();
+      }
+
+      Eigen::Vector3f normal;
+      float rms = 0;
+      if (options_.robust) {
+        // MSAC score of the plane through the point with unit normal n: residuals truncated
+        // at the band, not a plain inlier count. Beside an edge a plane slanted through both
+        // faces can catch as many points within the band as the true face, but the true
+        // face's points sit tightly on it.
+        auto score = [&](const Eigen::Vector3f& n, int* support) {
+          const float nx = n.x(), ny = n.y(), nz = n.z();
+          float cost = 0;
+          int inside = 0;
+          for (int j = 0; j < count; ++j) {
+            const float d = nx * xs[j] + ny * ys[j] + nz * zs[j];
+            const float d_sq = d * d;
+            cost += std::min(d_sq, threshold_sq);
+            inside += d_sq < threshold_sq;
+          }
+          *support = inside;
+          return cost;
+        };
+        const int early_exit = static_cast<int>(options_.early_exit_fraction * count);
+        Eigen::Vector3f best = Eigen::Vector3f::Zero();
+        float best_cost = std::numeric_limits<float>::infinity();
+        int best_support = 0;
+        uint32_t state = static_cast<uint32_t>(i) * 2654435761u + 0x9E3779B9u;
+        if (state == 0) state = 1;
+        // Triangles thinner than this (in |a x b|, m^2) give planes that noise tilts at will.
+        const float min_cross = kMinTriangleFraction * radius_sq;
+        for (int it = 0; it < options_.ransac_iterations && best_support < early_exit; ++it) {
+          // The plane passes through the point itself: it must lie on the face it reports.
+          const uint32_t a = next_random(&state) % static_cast<uint32_t>(count);
+          const uint32_t b = next_random(&state) % static_cast<uint32_t>(count);
+          Eigen::Vector3f candidate =
+              Eigen::Vector3f(xs[a], ys[a], zs[a]).cross(Eigen::Vector3f(xs[b], ys[b], zs[b]));
+          const float length = candidate.norm();
+          if (!(length > min_cross)) continue;
+          candidate /= length;
+          int support = 0;
+          const float cost = score(candidate, &support);
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_support = support;
+            best = candidate;
+          }
+        }
+        if (best_support < 2) continue;
+        // Least squares on the consensus, then again on the points within half the band of
+        // that fit: the band of a top face also catches the top rows of the face below an
+        // edge, which tilt the first fit by a few degrees.
+        float offset = 0;
+        if (!least_squares_normal(xs.data(), ys.data(), zs.data(), count, best, 0, threshold, &normal, &offset,
+                                  &rms)) {
+          continue;
+        }
+        Eigen::Vector3f refined;
+        float refined_offset = 0, refined_rms = 0;
+        if (least_squares_normal(xs.data(), ys.data(), zs.data(), count, normal, offset, 0.5f * threshold,
+                                 &refined, &refined_offset, &refined_rms)) {
+          normal = refined;
+          rms = refined_rms;
+        }
+      } else {
+        float offset = 0;
+        if (!least_squares_normal(xs.data(), ys.data(), zs.data(), count, Eigen::Vector3f::Zero(), 0, 0, &normal,
+                                  &offset, &rms)) {
+          continue;
+        }
+      }
+      (*normals)[i] = normal;
+      (*residual_m)[i] = rms;
+    }
+  });
+}
+
+std::vector<uint8_t> filter_by_normal(const std::vector<Eigen::Vector3f>& normals,
+                                      const SegmentationOptions::Filter& options) {
+  const float min_cos = static_cast<float>(std::cos(options.max_angle_deg * 3.14159265358979323846 / 180.0));
+  std::vector<uint8_t> keep(normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    const bool has_normal = normals[i].squaredNorm() > 0.5f;
+    keep[i] = has_normal && (!options.enabled || normals[i].z() >= min_cos);
+  }
+  return keep;
+}
+
+}  // namespace foothold::terrain_segmentation

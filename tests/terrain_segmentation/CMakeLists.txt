@@ -1,0 +1,20 @@
+foothold_add_gtest(test_terrain_segmentation
+  SOURCES test_terrain_segmentation.cpp
+  LIBS foothold_terrain_segmentation ${OpenCV_LIBS}
+  TIMEOUT 60)
+target_include_directories(test_terrain_segmentation SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+foothold_add_gtest(test_terrain_segmentation_real
+  SOURCES test_terrain_segmentation_real.cpp
+  LIBS foothold_terrain_segmentation foothold_common_pcl nlohmann_json::nlohmann_json
+  TIMEOUT 60)
+# The command-line tests run the executable.
+add_dependencies(test_terrain_segmentation_real terrain-segmentation)
+
+foothold_add_gtest(test_terrain_segmentation_service
+  SOURCES test_terrain_segmentation_service.cpp
+  LIBS foothold_common_pcl ${OpenCV_LIBS}
+  NETNS
+  TIMEOUT 60)
+target_include_directories(test_terrain_segmentation_service SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_dependencies(test_terrain_segmentation_service terrain-segmentation)
