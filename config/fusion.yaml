@@ -1,0 +1,41 @@
+# fusion: TSDF stereo depth fusion in a volume that follows the robot (services/fusion/README.md).
+# Every value here is also the built-in default; a key left out keeps it.
+
+fusion:
+  voxel_size_m: 0.02
+  volume_size_m: [4.0, 4.0, 2.0]   # rounded up to whole 8-voxel blocks: 4.00 x 4.00 x 2.08 m
+  truncation_m: 0.08               # a few sigma of stereo depth noise at 2-3 m
+  max_weight: 64                   # running-average cap (frames)
+  min_weight: 2                    # raycast and cloud need this many observations
+  min_depth_m: 0.3
+  max_depth_m: 5.0
+  lookahead_m: 1.5                 # volume centre: ahead of the camera along its heading ...
+  center_below_camera_m: 1.0       # ... and this far below it
+  recenter_distance_m: 0.5         # the volume moves once its wanted centre is this far off
+  block_sample_stride_px: 4        # block culling samples one pixel in 4 x 4
+  raycast_stride_px: 2             # one ray per 2 x 2 pixels, the rest interpolated
+  threads: 2
+
+reset_jump_m: 0.5                  # camera jumps larger than this restart the volume
+
+service:
+  publish: every_frame             # every_frame | on_request (SEGMENTATION_REQUEST)
+  cloud: volume                    # STEREO_FUSED_CLOUD: volume (all fused surface) | view (raycast)
+  max_pose_gap_s: 0.1              # POSE_BODY must be this close to the image time
+
+octomap:
+  resolution_m: 0.05
+  max_range_m: 10.0
+
+# Used only when config/multisense_sim.yaml is absent (otherwise its camera and head keys win).
+camera:
+  width: 1024
+  height: 544
+  fx_px: 556.0
+  fy_px: 556.0
+  cx_px: 511.5
+  cy_px: 271.5
+  baseline_m: 0.07
+head:
+  pelvis_to_head: {xyz: [0.06, 0.0, 0.68], rpy_deg: [0, 40, 0]}
+  head_to_left_camera: {xyz: [0.05, 0.035, -0.01], rpy_deg: [-90, 0, -90]}

@@ -1,0 +1,260 @@
+// fusion-bench: per-frame cost of TSDF integration and raycasting on 1024 x 544 frames at
+// 2 cm, and the fused-versus-raw depth error.
+//   fusion-bench [--frames D/frames.txt] [--count N] [--sigma-px S] [--threads T] [--config F]
+//                [--error-png raw_vs_fused.png]
+// Without --frames it renders a walk over an analytic block field (boxes on a ground plane)
+// with Gaussian disparity noise; with --frames it uses a multisense-sim --stereo-walk folder
+// (and its true depth_*.png, when present, for the error figures).
+#include <Eigen/Geometry>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <time.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <foothold/common/args.hpp>
+#include <foothold/common/log.hpp>
+#include <foothold/common/time.hpp>
+
+#include "foothold/fusion/frames_io.hpp"
+#include "foothold/fusion/lidar_octomap.hpp"
+#include "foothold/fusion/options_config.hpp"
+#include "foothold/fusion/stereo_fusion.hpp"
+#include "foothold/fusion/synthetic_scene.hpp"
+
+namespace ff = foothold::fusion;
+
+namespace {
+
+struct Walk {
+  std::string description;
+  ff::PinholeCamera camera;
+  std::vector<cv::Mat> disparity16;
+  std::vector<Eigen::Isometry3d> X_WC;
+  cv::Mat last_truth_m;  // empty when unknown
+};
+
+Walk synthetic_walk(int count, double sigma_px) {
+  Walk walk;
+  char text[160];
+  std::snprintf(text, sizeof(text), "synthetic block field, walking 5 cm per frame, disparity noise %.2f px", sigma_px);
+  walk.description = text;
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  std::mt19937 rng(7);
+  cv::Mat truth;
+  for (int k = 0; k < count; ++k) {
+    const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.05 * k, 0.0, 0.0);
+    scene.render_depth(walk.camera, X_WC, &truth);
+    cv::Mat disparity;
+    ff::noisy_disparity(truth, walk.camera, sigma_px, &rng, &disparity);
+    walk.disparity16.push_back(disparity);
+    walk.X_WC.push_back(X_WC);
+  }
+  walk.last_truth_m = truth.clone();
+  return walk;
+}
+
+Walk file_walk(const std::string& frames_path, int count) {
+  Walk walk;
+  walk.description = frames_path;
+  walk.camera = ff::read_camera_yaml((std::filesystem::path(frames_path).parent_path() / "camera.yaml").string());
+  std::string last_image;
+  for (const ff::FrameRecord& record : ff::read_frames_txt(frames_path)) {
+    if (static_cast<int>(walk.X_WC.size()) >= count) break;
+    if (!record.X_WC) continue;
+    cv::Mat disparity = cv::imread(record.image_path, cv::IMREAD_UNCHANGED);
+    if (disparity.type() != CV_16UC1) throw std::runtime_error(record.image_path + ": not a 16-bit PNG");
+    walk.disparity16.push_back(disparity);
+    walk.X_WC.push_back(*record.X_WC);
+    last_image = record.image_path;
+  }
+  if (walk.X_WC.empty()) throw std::runtime_error(frames_path + ": no usable frames");
+  // multisense-sim writes depth_NNNN.png (uint16 mm) beside disparity_NNNN.png.
+  std::filesystem::path truth_path(last_image);
+  const std::string name = truth_path.filename().string();
+  if (name.rfind("disparity_", 0) == 0) {
+    truth_path.replace_filename("depth_" + name.substr(10));
+    const cv::Mat depth_mm = cv::imread(truth_path.string(), cv::IMREAD_UNCHANGED);
+    if (depth_mm.type() == CV_16UC1) ff::depth_mm_to_m(depth_mm, 1e-3, 1e3, &walk.last_truth_m);
+  }
+  return walk;
+}
+
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+struct Run {
+  double cpu_ms = 0.0;  // CPU time of all threads per frame: unaffected by other processes
+  double integrate_ms = 0.0, raycast_ms = 0.0, max_total_ms = 0.0, blocks = 0.0;
+  int frames = 0;
+  double extract_ms = 0.0;  // the whole volume's surface cloud (STEREO_FUSED_CLOUD), once
+  std::size_t surface_points = 0;
+  cv::Mat fused_m;
+  Eigen::Vector3d volume_lo, volume_hi;
+};
+
+Run run(const Walk& walk, const ff::FusionOptions& options) {
+  ff::StereoFusion fusion(walk.camera, options);
+  Run result;
+  for (std::size_t k = 0; k < walk.X_WC.size(); ++k) {
+    const double cpu_before = process_cpu_ms();
+    const ff::FrameOutcome outcome = fusion.process_disparity(walk.disparity16[k], walk.X_WC[k], "frame " + std::to_string(k));
+    if (!outcome.fused) continue;
+    result.cpu_ms += process_cpu_ms() - cpu_before;
+    ++result.frames;
+    result.integrate_ms += outcome.integrate.ms;
+    result.raycast_ms += outcome.raycast.ms;
+    result.blocks += outcome.integrate.blocks_integrated;
+    result.max_total_ms = std::max(result.max_total_ms, outcome.integrate.ms + outcome.raycast.ms);
+  }
+  if (result.frames > 0) {
+    result.integrate_ms /= result.frames;
+    result.raycast_ms /= result.frames;
+    result.blocks /= result.frames;
+    result.cpu_ms /= result.frames;
+  }
+  result.fused_m = fusion.fused_depth_m().clone();
+  std::vector<Eigen::Vector3f> surface;
+  const foothold::Stopwatch extract_clock;
+  fusion.fusion().extract_surface_W(&surface);
+  result.extract_ms = extract_clock.elapsed_ms();
+  result.surface_points = surface.size();
+  result.volume_lo = fusion.fusion().volume().min_corner_W();
+  result.volume_hi = fusion.fusion().volume().max_corner_W();
+  return result;
+}
+
+// |estimate - truth| coloured from 0 (blue) to 5 cm and beyond (red); grey where no depth.
+cv::Mat error_image(const cv::Mat& estimate_m, const cv::Mat& truth_m, const cv::Mat& mask) {
+  cv::Mat error8(truth_m.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = 0; v < truth_m.rows; ++v)
+    for (int u = 0; u < truth_m.cols; ++u) {
+      const float e = estimate_m.at<float>(v, u), t = truth_m.at<float>(v, u);
+      if (e > 0.0f && t > 0.0f) error8.at<uint8_t>(v, u) = static_cast<uint8_t>(std::min(255.0f, std::abs(e - t) / 0.05f * 255.0f));
+    }
+  cv::Mat colour;
+  cv::applyColorMap(error8, colour, cv::COLORMAP_JET);
+  for (int v = 0; v < truth_m.rows; ++v)
+    for (int u = 0; u < truth_m.cols; ++u)
+      if (estimate_m.at<float>(v, u) <= 0.0f || truth_m.at<float>(v, u) <= 0.0f || !mask.at<uint8_t>(v, u))
+        colour.at<cv::Vec3b>(v, u) = cv::Vec3b(64, 64, 64);
+  return colour;
+}
+
+void print_quality(const Walk& walk, const ff::FusionOptions& options, const Run& fused,
+                   const std::optional<std::string>& png_path) {
+  if (walk.last_truth_m.empty()) {
+    std::printf("quality: no true depth for the last frame, skipped\n");
+    return;
+  }
+  cv::Mat raw;
+  ff::disparity_to_depth(walk.disparity16.back(), walk.camera, options.min_depth_m, options.max_depth_m, &raw);
+  // Compare where the truth lies inside the volume (what fusion can know about).
+  const Eigen::Isometry3d& X_WC = walk.X_WC.back();
+  cv::Mat inside(raw.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      const double z = walk.last_truth_m.at<float>(v, u);
+      if (z <= 0.0 || z > options.max_depth_m) continue;
+      const Eigen::Vector3d p = X_WC * Eigen::Vector3d((u - walk.camera.cx) / walk.camera.fx * z,
+                                                       (v - walk.camera.cy) / walk.camera.fy * z, z);
+      inside.at<uint8_t>(v, u) = ((p.array() > fused.volume_lo.array() + options.truncation_m).all() &&
+                                  (p.array() < fused.volume_hi.array() - options.truncation_m).all());
+    }
+  const cv::Mat edge = ff::depth_edge_band(walk.last_truth_m, 2, 0.05);
+  const cv::Mat surface = inside & (edge == 0);
+  const ff::DepthErrors raw_s = ff::depth_errors(raw, walk.last_truth_m, surface, 0.05);
+  const ff::DepthErrors fused_s = ff::depth_errors(fused.fused_m, walk.last_truth_m, surface, 0.05);
+  const ff::EdgeErrors raw_e = ff::edge_errors(raw, walk.last_truth_m, inside, walk.camera.fx, 3, 0.05);
+  const ff::EdgeErrors fused_e = ff::edge_errors(fused.fused_m, walk.last_truth_m, inside, walk.camera.fx, 3, 0.05);
+  std::printf("quality after %d frames, last view, pixels whose true point is inside the volume:\n", fused.frames);
+  std::printf("  surfaces (> 2 px from a depth edge): raw rms %.4f m (%d px), fused rms %.4f m (%d px), raw/fused %.2f\n",
+              raw_s.rms_m, raw_s.pixels, fused_s.rms_m, fused_s.pixels, raw_s.rms_m / fused_s.rms_m);
+  std::printf("  depth edges (%d px): misplaced surface per edge pixel, raw %.4f m, fused %.4f m\n", fused_e.edge_pixels,
+              raw_e.mean_width_m, fused_e.mean_width_m);
+  std::printf("  surfaces by true depth:");
+  for (double lo = 1.0; lo < options.max_depth_m; lo += 1.0) {
+    cv::Mat band = surface & (walk.last_truth_m >= lo) & (walk.last_truth_m < lo + 1.0);
+    const ff::DepthErrors r = ff::depth_errors(raw, walk.last_truth_m, band, 0.05);
+    const ff::DepthErrors f = ff::depth_errors(fused.fused_m, walk.last_truth_m, band, 0.05);
+    if (f.pixels > 0) std::printf("  [%.0f, %.0f) m: raw %.4f fused %.4f (%d px)", lo, lo + 1.0, r.rms_m, f.rms_m, f.pixels);
+  }
+  std::printf("\n");
+  if (png_path) {
+    cv::Mat side_by_side;
+    cv::hconcat(error_image(raw, walk.last_truth_m, inside), error_image(fused.fused_m, walk.last_truth_m, inside),
+                side_by_side);
+    if (!cv::imwrite(*png_path, side_by_side)) throw std::runtime_error(*png_path + ": cannot write");
+    std::printf("  wrote %s: raw (left) and fused (right) depth error, blue 0 to red >= 5 cm\n", png_path->c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const foothold::Args args = foothold::Args::parse_or_exit(
+      argc, argv, {"--frames", "--count", "--sigma-px", "--threads", "--config", "--error-png"}, {},
+      "usage: fusion-bench [--frames D/frames.txt] [--count N] [--sigma-px S] [--threads T] [--config F]\n"
+      "                    [--error-png raw_vs_fused.png]\n");
+  foothold::log::set_program_name("fusion-bench");
+  try {
+    ff::FusionOptions options = ff::load_fusion_config(args.get("--config")).fusion;
+    options.threads = args.get_int("--threads", options.threads);
+    const int count = args.get_int("--count", 30);
+    const Walk walk = args.has("--frames") ? file_walk(*args.get("--frames"), count)
+                                           : synthetic_walk(count, args.get_double("--sigma-px", 0.2));
+    const ff::StereoFusion probe(walk.camera, options);
+    const Eigen::Vector3d extent = probe.fusion().volume().max_corner_W() - probe.fusion().volume().min_corner_W();
+    std::printf("fusion-bench: %zu frames %dx%d (%s)\n", walk.X_WC.size(), walk.camera.width, walk.camera.height,
+                walk.description.c_str());
+    std::printf("voxel %.3f m, volume %.2f x %.2f x %.2f m, truncation %.3f m, %d threads\n", options.voxel_size_m,
+                extent.x(), extent.y(), extent.z(), options.truncation_m, options.threads);
+    std::printf("wall-clock ms per frame (integrate, raycast, their sum, worst frame); cpu_ms: CPU time of all threads\n");
+    std::printf("%-18s %12s %12s %12s %12s %10s %14s\n", "raycast_stride_px", "integrate_ms", "raycast_ms", "total_ms",
+                "max_total_ms", "cpu_ms", "blocks/frame");
+    Run first;
+    for (const int stride : {options.raycast_stride_px, 1}) {
+      ff::FusionOptions o = options;
+      o.raycast_stride_px = stride;
+      const Run r = run(walk, o);
+      std::printf("%-18d %12.2f %12.2f %12.2f %12.2f %10.2f %14.0f\n", stride, r.integrate_ms, r.raycast_ms,
+                  r.integrate_ms + r.raycast_ms, r.max_total_ms, r.cpu_ms, r.blocks);
+      if (stride == options.raycast_stride_px) first = r;
+      if (options.raycast_stride_px == 1) break;
+    }
+    std::printf("volume surface cloud: %zu points extracted in %.2f ms\n", first.surface_points, first.extract_ms);
+    print_quality(walk, options, first, args.get("--error-png"));
+
+    // OctoMap insert time per LIDAR sweep: half a spindle revolution at 5 rpm (6 s of 40 Hz
+    // lines, 1081 beams) over the block field, from the head 1.6 m up.
+    const ff::FusionConfig config = ff::load_fusion_config(args.get("--config"));
+    ff::LidarOctomap octomap(config.octomap_resolution_m, config.octomap_max_range_m);
+    const ff::SyntheticScene scene = ff::block_field_scene();
+    double insert_ms = 0.0;
+    std::size_t points = 0;
+    constexpr int kSweeps = 3;
+    for (int sweep = 0; sweep < kSweeps; ++sweep) {
+      const Eigen::Vector3d origin_W(0.2 * sweep, 0.0, 1.6);
+      const std::vector<Eigen::Vector3f> cloud = ff::lidar_sweep(scene, origin_W, 240, 1081, 30.0);
+      points = cloud.size();
+      insert_ms += octomap.insert_sweep(cloud, origin_W);
+    }
+    std::printf("octomap: %zu-point sweeps, resolution %.3f m, max range %.1f m: insert %.1f ms per sweep (%zu leaves)\n",
+                points, config.octomap_resolution_m, config.octomap_max_range_m, insert_ms / kSweeps,
+                octomap.leaf_count());
+  } catch (const std::exception& e) {
+    foothold::log::error(e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,7 @@
+foothold_add_gtest(test_fusion_tsdf SOURCES test_tsdf.cpp LIBS foothold_fusion foothold_fusion_synthetic foothold_common TIMEOUT 60)
+foothold_add_gtest(test_fusion_cli SOURCES test_fusion_cli.cpp LIBS foothold_fusion_synthetic foothold_common_pcl TIMEOUT 60)
+add_dependencies(test_fusion_cli fusion)
+foothold_add_gtest(test_fusion_service SOURCES test_fusion_service.cpp
+  LIBS foothold_fusion_service foothold_fusion_synthetic NETNS TIMEOUT 60)
+foothold_add_gtest(test_fusion_octomap SOURCES test_lidar_octomap.cpp
+  LIBS foothold_fusion_octomap foothold_fusion_synthetic TIMEOUT 60)

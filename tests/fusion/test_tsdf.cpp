@@ -1,0 +1,342 @@
+// Specification of the TSDF fusion library on analytic scenes (boxes on a ground plane whose
+// depth images are rendered exactly, plus Gaussian disparity noise where stated).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <foothold/common/log.hpp>
+
+#include "foothold/fusion/stereo_fusion.hpp"
+#include "foothold/fusion/synthetic_scene.hpp"
+#include "foothold/fusion/tsdf_fusion.hpp"
+#include "foothold/fusion/tsdf_volume.hpp"
+
+namespace ff = foothold::fusion;
+
+namespace {
+
+constexpr double kVoxel = 0.02;
+
+bool inside(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double margin) {
+  return (p.array() > lo.array() + margin).all() && (p.array() < hi.array() - margin).all();
+}
+
+Eigen::Vector3d point_W(const ff::PinholeCamera& camera, const Eigen::Isometry3d& X_WC, int u, int v, double z) {
+  return X_WC * Eigen::Vector3d((u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z);
+}
+
+// Pixels whose true depth is continuous over a (2r+1)^2 window (no depth edge nearby).
+cv::Mat smooth_mask(const cv::Mat& truth, int r, double jump_m) {
+  cv::Mat mask(truth.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = r; v < truth.rows - r; ++v)
+    for (int u = r; u < truth.cols - r; ++u) {
+      const float z = truth.at<float>(v, u);
+      if (z <= 0.0f) continue;
+      bool ok = true;
+      for (int dv = -r; dv <= r && ok; ++dv)
+        for (int du = -r; du <= r && ok; ++du) {
+          const float n = truth.at<float>(v + dv, u + du);
+          ok = n > 0.0f && std::abs(n - z) < jump_m + 0.02 * z;
+        }
+      mask.at<uint8_t>(v, u) = ok;
+    }
+  return mask;
+}
+
+}  // namespace
+
+TEST(TsdfVolume, ShiftKeepsOverlappingBlocksAndClearsThoseThatLeft) {
+  ff::TsdfVolume volume(kVoxel, Eigen::Vector3i(4, 3, 2));
+  volume.reset(Eigen::Vector3i(10, -5, 0));
+  // Tag one voxel per block with its world block x coordinate (in the weight).
+  for (int slot = 0; slot < volume.block_count(); ++slot) {
+    const Eigen::Vector3i b = volume.block_of_slot(slot);
+    EXPECT_EQ(volume.slot_of_block(b), slot);
+    ff::Voxel& tagged = volume.block_voxels(slot)[0];
+    tagged.set_tsdf(0.5f);
+    tagged.weight = static_cast<uint16_t>(b.x());
+    volume.mark_block_observed(slot);
+  }
+  const int cleared = volume.shift_to(Eigen::Vector3i(12, -4, 0));
+  // x keeps blocks 12, 13; y keeps -4, -3: 2 * 2 * 2 = 8 of 24 blocks stay.
+  EXPECT_EQ(cleared, 24 - 8);
+  for (int bx = 12; bx < 16; ++bx)
+    for (int by = -4; by < -1; ++by)
+      for (int bz = 0; bz < 2; ++bz) {
+        const Eigen::Vector3i b(bx, by, bz);
+        const int slot = volume.slot_of_block(b);
+        ASSERT_GE(slot, 0);
+        EXPECT_EQ(volume.block_of_slot(slot), b);
+        const ff::Voxel& v = *volume.voxel(b * 8);
+        const bool kept = bx < 14 && by < -2;
+        EXPECT_EQ(volume.block_observed(slot), kept) << b.transpose();
+        EXPECT_EQ(v.weight, kept ? bx : 0) << b.transpose();
+      }
+  EXPECT_EQ(volume.slot_of_block(Eigen::Vector3i(11, -4, 0)), -1);
+  EXPECT_EQ(volume.voxel(Eigen::Vector3i(16 * 8, -4 * 8, 0)), nullptr);
+}
+
+TEST(TsdfFusion, KnownPlaneIntegratesToThatPlane) {
+  const ff::PinholeCamera camera;
+  ff::FusionOptions options;
+  options.min_weight = 1.0f;
+  ff::TsdfFusion fusion(camera, options);
+  ff::SyntheticScene ground;  // the plane z = 0 alone
+  ground.ground_z = 0.0;
+  const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.0, 0.0, 0.3);
+  cv::Mat truth;
+  ground.render_depth(camera, X_WC, &truth);
+  cv::Mat depth = truth.clone();
+  depth.setTo(0.0f, depth > options.max_depth_m);
+  fusion.integrate(depth, X_WC);
+
+  // Every observed voxel column crosses zero at z = 0: locate the crossing between the two
+  // voxel centres that bracket it.
+  const ff::TsdfVolume& volume = fusion.volume();
+  const Eigen::Vector3i g_lo = volume.origin_block() * 8;
+  const Eigen::Vector3i g_hi = (volume.origin_block() + volume.blocks()) * 8;
+  int columns = 0;
+  double worst_m = 0.0;
+  for (int gx = g_lo.x(); gx < g_hi.x(); gx += 3)
+    for (int gy = g_lo.y(); gy < g_hi.y(); gy += 3)
+      for (int gz = g_lo.z(); gz + 1 < g_hi.z(); ++gz) {
+        const ff::Voxel* a = volume.voxel({gx, gy, gz});
+        const ff::Voxel* b = volume.voxel({gx, gy, gz + 1});
+        if (a->weight == 0 || b->weight == 0 || !(a->tsdf() < 0 && b->tsdf() >= 0)) continue;
+        const double z_a = (gz + 0.5) * kVoxel;
+        const double z0 = z_a + kVoxel * (-a->tsdf()) / (b->tsdf() - a->tsdf());
+        worst_m = std::max(worst_m, std::abs(z0));
+        ++columns;
+      }
+  // The visible ground inside the volume spans several square metres: thousands of columns.
+  EXPECT_GT(columns, 2000);
+  // Projective distances along a slanted view are linear in z on a plane, so the crossing is
+  // exact up to float rounding and the voxel's nearest-pixel lookup.
+  EXPECT_LT(worst_m, 0.25 * kVoxel);
+
+  cv::Mat rendered;
+  fusion.raycast(X_WC, &rendered);
+  int compared = 0;
+  double worst_ray_m = 0.0;
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) {
+      const float r = rendered.at<float>(v, u);
+      if (r <= 0.0f) continue;
+      ++compared;
+      // The rendered point lies on the plane.
+      worst_ray_m = std::max(worst_ray_m, std::abs(point_W(camera, X_WC, u, v, r).z()));
+    }
+  EXPECT_GT(compared, camera.width * camera.height / 3);
+  EXPECT_LT(worst_ray_m, 0.5 * kVoxel);
+}
+
+TEST(TsdfFusion, RaycastDepthMatchesAnalyticDepthWithinOneVoxel) {
+  const ff::PinholeCamera camera;
+  ff::FusionOptions options;
+  ff::TsdfFusion fusion(camera, options);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.2, 0.1, 0.1);
+  cv::Mat truth;
+  scene.render_depth(camera, X_WC, &truth);
+  cv::Mat depth = truth.clone();
+  depth.setTo(0.0f, depth > options.max_depth_m);
+  for (int i = 0; i < 2; ++i) fusion.integrate(depth, X_WC);  // reach min_weight = 2
+  cv::Mat rendered;
+  const ff::RaycastStats stats = fusion.raycast(X_WC, &rendered);
+  EXPECT_GT(stats.pixels_with_depth, 0);
+
+  const cv::Mat smooth = smooth_mask(truth, 3, 0.05);
+  const Eigen::Vector3d lo = fusion.volume().min_corner_W(), hi = fusion.volume().max_corner_W();
+  int expected = 0, found = 0, within_voxel = 0;
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) {
+      const float z = truth.at<float>(v, u);
+      if (!smooth.at<uint8_t>(v, u) || z > options.max_depth_m) continue;
+      if (!inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_m)) continue;
+      ++expected;
+      const float r = rendered.at<float>(v, u);
+      if (r <= 0.0f) continue;
+      ++found;
+      within_voxel += std::abs(r - z) <= kVoxel;
+    }
+  ASSERT_GT(expected, 50000);
+  EXPECT_GT(found, 0.98 * expected);
+  EXPECT_GT(within_voxel, 0.995 * found);
+}
+
+TEST(TsdfFusion, MovingVolumeKeepsSurfacesThatStayInside) {
+  const ff::PinholeCamera camera;
+  ff::FusionOptions options;
+  options.min_weight = 1.0f;
+  ff::TsdfFusion fusion(camera, options);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.0, 0.0, 0.0);
+  cv::Mat truth;
+  scene.render_depth(camera, X_WC, &truth);
+  cv::Mat depth = truth.clone();
+  depth.setTo(0.0f, depth > options.max_depth_m);
+  fusion.integrate(depth, X_WC);
+  cv::Mat before;
+  fusion.raycast(X_WC, &before);
+  const Eigen::Vector3i origin_before = fusion.volume().origin_block();
+
+  // Walk 2 m forward without looking: the volume must follow, dropping what is behind.
+  int cleared = 0;
+  ASSERT_TRUE(fusion.follow_camera(ff::head_camera_pose(2.0, 0.0, 0.0), &cleared));
+  const Eigen::Vector3i moved = fusion.volume().origin_block() - origin_before;
+  EXPECT_GT(moved.x(), 0);
+  EXPECT_EQ(moved.y(), 0);
+  EXPECT_EQ(moved.z(), 0);
+  EXPECT_GT(cleared, 0);
+  EXPECT_LE(cleared, moved.x() * fusion.volume().blocks().y() * fusion.volume().blocks().z());
+
+  cv::Mat after;
+  fusion.raycast(X_WC, &after);
+  const Eigen::Vector3d lo = fusion.volume().min_corner_W(), hi = fusion.volume().max_corner_W();
+  // Surfaces, not their edges: where a ray grazes a block edge the crossing it finds depends
+  // on where its march starts, which the move changes.
+  const cv::Mat smooth = smooth_mask(truth, 3, 0.05);
+  int kept = 0, kept_same = 0, left = 0, left_gone = 0;
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) {
+      const float b = before.at<float>(v, u);
+      if (b <= 0.0f || !smooth.at<uint8_t>(v, u)) continue;
+      const Eigen::Vector3d p = point_W(camera, X_WC, u, v, b);
+      // Kept: the ray's approach to the surface (where the raycast reads the field) stayed in.
+      const double approach = 2.0 * options.truncation_m;
+      if (inside(point_W(camera, X_WC, u, v, b - approach), lo, hi, kVoxel) &&
+          inside(point_W(camera, X_WC, u, v, b + approach), lo, hi, kVoxel)) {
+        ++kept;
+        // Same surface; the crossing may move by under half a voxel where the ray grazes it
+        // (the big box's top at 19 degrees): with the blocks in front gone the march starts elsewhere.
+        kept_same += std::abs(after.at<float>(v, u) - b) < 0.5 * kVoxel;
+      } else if (p.x() < lo.x() - kVoxel) {
+        ++left;
+        left_gone += after.at<float>(v, u) == 0.0f;
+      }
+    }
+  ASSERT_GT(kept, 10000);
+  ASSERT_GT(left, 10000);
+  EXPECT_EQ(kept_same, kept);
+  EXPECT_EQ(left_gone, left);
+}
+
+TEST(StereoFusion, GarbageFramesAndMissingPosesAreDroppedWithALogLine) {
+  std::vector<std::string> lines;
+  foothold::log::set_sink([&](foothold::log::Level, const std::string& line) { lines.push_back(line); });
+  const ff::PinholeCamera camera;
+  ff::StereoFusion fusion(camera, ff::FusionOptions{});
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.0, 0.0, 0.0);
+  cv::Mat truth, disparity;
+  scene.render_depth(camera, X_WC, &truth);
+  std::mt19937 rng(1);
+  ff::noisy_disparity(truth, camera, 0.0, &rng, &disparity);
+
+  Eigen::Isometry3d nan_pose = X_WC;
+  nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Isometry3d sheared = X_WC;
+  sheared.linear()(0, 1) += 0.2;
+  const cv::Mat all_zero(camera.height, camera.width, CV_16UC1, cv::Scalar(0));
+  const cv::Mat small(camera.height / 2, camera.width / 2, CV_16UC1, cv::Scalar(100));
+  const cv::Mat wrong_type(camera.height, camera.width, CV_8UC1, cv::Scalar(100));
+  struct Case {
+    std::string name;
+    cv::Mat image;
+    std::optional<Eigen::Isometry3d> pose;
+    std::string reason_part;
+  };
+  const std::vector<Case> cases = {
+      {"wrong-size", small, X_WC, "512x272"},
+      {"wrong-type", wrong_type, X_WC, "16-bit"},
+      {"all-zero", all_zero, X_WC, "no valid depth"},
+      {"nan-pose", disparity, nan_pose, "not finite"},
+      {"sheared-pose", disparity, sheared, "not a rotation"},
+      {"no-pose", disparity, std::nullopt, "no camera pose"},
+  };
+  for (const Case& c : cases) {
+    lines.clear();
+    const ff::FrameOutcome outcome = fusion.process_disparity(c.image, c.pose, c.name);
+    EXPECT_FALSE(outcome.fused) << c.name;
+    EXPECT_NE(outcome.dropped_reason.find(c.reason_part), std::string::npos) << outcome.dropped_reason;
+    ASSERT_EQ(lines.size(), 1u) << c.name;
+    EXPECT_NE(lines[0].find(c.name + ": dropped frame"), std::string::npos) << lines[0];
+  }
+  foothold::log::set_sink({});
+  EXPECT_FALSE(fusion.has_fused());
+  for (int slot = 0; slot < fusion.fusion().volume().block_count(); ++slot)
+    ASSERT_FALSE(fusion.fusion().volume().block_observed(slot));
+  // The stream goes on: a good frame afterwards is fused.
+  EXPECT_TRUE(fusion.process_disparity(disparity, X_WC, "good").fused);
+}
+
+TEST(StereoFusion, PoseJumpResetsTheVolume) {
+  const ff::PinholeCamera camera;
+  ff::StereoFusion fusion(camera, ff::FusionOptions{}, 0.5);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  cv::Mat truth, disparity;
+  std::mt19937 rng(2);
+  const Eigen::Isometry3d X_a = ff::head_camera_pose(0.0, 0.0, 0.0);
+  scene.render_depth(camera, X_a, &truth);
+  ff::noisy_disparity(truth, camera, 0.0, &rng, &disparity);
+  EXPECT_TRUE(fusion.process_disparity(disparity, X_a, "a").volume_reset);  // first frame places it
+  const Eigen::Isometry3d X_b = ff::head_camera_pose(0.3, 0.0, 0.0);
+  scene.render_depth(camera, X_b, &truth);
+  ff::noisy_disparity(truth, camera, 0.0, &rng, &disparity);
+  EXPECT_FALSE(fusion.process_disparity(disparity, X_b, "b").volume_reset);
+  const Eigen::Isometry3d X_c = ff::head_camera_pose(0.3, 0.7, 0.0);
+  scene.render_depth(camera, X_c, &truth);
+  ff::noisy_disparity(truth, camera, 0.0, &rng, &disparity);
+  const ff::FrameOutcome jumped = fusion.process_disparity(disparity, X_c, "c");
+  EXPECT_TRUE(jumped.fused);
+  EXPECT_TRUE(jumped.volume_reset);
+}
+
+TEST(StereoFusion, FusedNoisyWalkBeatsARawFrameAndKeepsEdgesSharp) {
+  // 12 frames walking 5 cm per frame over the block field, disparity noise 0.2 px (the
+  // simulator's range is 0.1-0.3 px), compared on the last view against the exact depth.
+  const ff::PinholeCamera camera;
+  const ff::FusionOptions options;
+  ff::StereoFusion fusion(camera, options);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  std::mt19937 rng(11);
+  cv::Mat truth, disparity;
+  Eigen::Isometry3d X_WC;
+  for (int k = 0; k < 12; ++k) {
+    X_WC = ff::head_camera_pose(0.05 * k, 0.02 * k, 0.01 * k);
+    scene.render_depth(camera, X_WC, &truth);
+    ff::noisy_disparity(truth, camera, 0.2, &rng, &disparity);
+    ASSERT_TRUE(fusion.process_disparity(disparity, X_WC, "frame " + std::to_string(k)).fused);
+  }
+  cv::Mat raw;
+  ff::disparity_to_depth(disparity, camera, options.min_depth_m, options.max_depth_m, &raw);
+
+  const Eigen::Vector3d lo = fusion.fusion().volume().min_corner_W(), hi = fusion.fusion().volume().max_corner_W();
+  cv::Mat in_volume(truth.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) {
+      const float z = truth.at<float>(v, u);
+      in_volume.at<uint8_t>(v, u) = z > 0.0f && z <= options.max_depth_m &&
+                                 inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_m);
+    }
+  const cv::Mat surfaces = in_volume & (ff::depth_edge_band(truth, 2, 0.05) == 0);
+  const ff::DepthErrors raw_errors = ff::depth_errors(raw, truth, surfaces, 0.05);
+  const ff::DepthErrors fused_errors = ff::depth_errors(fusion.fused_depth_m(), truth, surfaces, 0.05);
+  ASSERT_GT(raw_errors.pixels, 100000);
+  EXPECT_GT(fused_errors.pixels, 0.97 * raw_errors.pixels);  // fusion covers what the camera sees
+  EXPECT_LT(fused_errors.rms_m, 0.5 * raw_errors.rms_m);
+  EXPECT_LT(fused_errors.rms_m, 0.015);
+
+  // Block edges: on average the fused edge lies within one voxel of the true one.
+  const ff::EdgeErrors edges = ff::edge_errors(fusion.fused_depth_m(), truth, in_volume, camera.fx, 3, 0.05);
+  ASSERT_GT(edges.edge_pixels, 1000);
+  EXPECT_LT(edges.mean_width_m, kVoxel);
+  RecordProperty("raw_rms_m", std::to_string(raw_errors.rms_m));
+  RecordProperty("fused_rms_m", std::to_string(fused_errors.rms_m));
+  RecordProperty("edge_width_m", std::to_string(edges.mean_width_m));
+}
