@@ -4,7 +4,8 @@ goal_tolerance_m: 0.3          # the walk is done when the stance frame is this 
 planning:                      # how regions become a footstep-plan request
   foot_length_m: 0.25          # Atlas sole
   foot_width_m: 0.15
-  yaw_window_rad: 0.4          # IRIS regions hold the whole foot for yaw within this of the heading
+  shrink_for_foot: false       # footstep-planner keeps the whole (rotated) foot inside a region itself
+  yaw_window_rad: 0.4          # with shrink_for_foot: regions hold the whole foot for yaw within this
   max_slope_deg: 25.0          # steeper regions are left out (atlas-sim falls on them)
   min_region_area_m2: 0.02
   carrot_distance_m: 1.0       # thesis Algorithm 3: the navigation goal 1 m ahead

@@ -44,6 +44,7 @@ TEST(IrisRegions, EveryFootInsideTheRegionFitsOnTheBlock) {
   // A cinder block top, 0.40 x 0.39 m, at 0.14 m.
   const auto list = list_of({square_region(0, 1.0, -0.2, 1.4, 0.19, 0.14)});
   PlanningOptions options;
+  options.shrink_for_foot = true;
   const auto iris = make_iris_regions(list, 0.1, options);
   ASSERT_EQ(iris.size(), 1u);
   EXPECT_NEAR(iris[0].seed_pose.translation.z, 0.14, 1e-6);
@@ -66,6 +67,15 @@ TEST(IrisRegions, EveryFootInsideTheRegionFitsOnTheBlock) {
     }
   }
   EXPECT_GT(inside, 100);  // the region is not empty
+}
+
+TEST(IrisRegions, UnshrunkRegionsAreThePieceItself) {
+  const auto list = list_of({square_region(0, 1.0, -0.2, 1.4, 0.19, 0.14)});
+  const auto iris = make_iris_regions(list, 0.1, PlanningOptions{});
+  ASSERT_EQ(iris.size(), 1u);
+  EXPECT_EQ(iris[0].lin_con.m, 4);  // four edges, no yaw rows
+  EXPECT_TRUE(satisfies(iris[0], Eigen::Vector3d(1.01, 0.18, 2.0)));   // a corner, any yaw
+  EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(0.99, 0.0, 0.0)));
 }
 
 TEST(IrisRegions, SteepSmallAndNarrowPiecesAreLeftOut) {

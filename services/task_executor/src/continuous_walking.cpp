@@ -133,9 +133,9 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
 void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
   const int64_t now = stack.now_utime();
   record_.plan_utime = now;
-  const auto status = reply.status.status;
-  if (status == foothold::footstep_plan_status_t::STATUS_INFEASIBLE ||
-      status == foothold::footstep_plan_status_t::STATUS_TIMEOUT || reply.plan.num_steps == 0) {
+  // A short-horizon plan toward the carrot is useful even when it does not reach it
+  // (timeout / infeasible with valid steps): commit whatever valid steps came back.
+  if (reply.plan.num_steps == 0) {
     finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: " + reply.status.message);
     return;
   }

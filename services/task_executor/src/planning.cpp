@@ -75,18 +75,27 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
     if (edge.norm() < 1e-6) continue;
     const Eigen::Vector2d a = Eigen::Vector2d(edge.y(), -edge.x()).normalized();  // outward (CCW)
-    const double b = a.dot(poly[i]) - max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width);
-    rows.emplace_back(a.x(), a.y(), b);
+    const double shrink = max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width);
+    rows.emplace_back(a.x(), a.y(), a.dot(poly[i]) - shrink);
   }
-  // The shrunk region must still hold a foot centre: test the area-weighted centroid.
+  // The shrunk region must still hold a foot centre: test the vertex centroid.
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (const auto& p : poly) centroid += p;
   centroid /= static_cast<double>(poly.size());
   for (const auto& row : rows) {
     if (row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
   }
+  if (!options.shrink_for_foot) {
+    // The planner does the containment: send the piece's own edges.
+    for (std::size_t i = 0, r = 0; i < poly.size(); ++i) {
+      const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
+      if (edge.norm() < 1e-6) continue;
+      rows[r++].z() = Eigen::Vector2d(edge.y(), -edge.x()).normalized().dot(poly[i]);
+    }
+  }
 
-  const int m = static_cast<int>(rows.size()) + 2;
+  const int yaw_rows = options.shrink_for_foot ? 2 : 0;
+  const int m = static_cast<int>(rows.size()) + yaw_rows;
   drc::iris_region_t region{};
   region.utime = 0;
   region.lin_con.m = m;
@@ -100,10 +109,12 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     A(r, 1) = rows[r].y();
     region.lin_con.b[r] = rows[r].z();
   }
-  A(m - 2, 2) = 1.0;
-  region.lin_con.b[m - 2] = yaw_hi;
-  A(m - 1, 2) = -1.0;
-  region.lin_con.b[m - 1] = -yaw_lo;
+  if (yaw_rows > 0) {
+    A(m - 2, 2) = 1.0;
+    region.lin_con.b[m - 2] = yaw_hi;
+    A(m - 1, 2) = -1.0;
+    region.lin_con.b[m - 1] = -yaw_lo;
+  }
 
   // Seed pose: on the plane above the centroid, z axis along the plane normal.
   const Eigen::Vector3d n = Eigen::Vector3d(normal[0], normal[1], normal[2]).normalized();

@@ -20,7 +20,11 @@ namespace foothold::task_executor {
 struct PlanningOptions {
   double foot_length_m = 0.25;       // Atlas sole, along the foot's x
   double foot_width_m = 0.15;        // along the foot's y
-  double yaw_window_rad = 0.4;       // regions are valid for yaw within this of the heading
+  // IRIS regions: either the convex piece itself (the planner keeps the whole foot inside, as
+  // footstep-planner does) or, shrink_for_foot, the set of foot centres and yaws for which
+  // the whole foot is inside, for yaw within yaw_window_rad of the heading.
+  bool shrink_for_foot = false;
+  double yaw_window_rad = 0.4;
   double max_slope_deg = 25.0;       // steeper regions are not walkable (atlas-sim falls)
   double min_region_area_m2 = 0.02;  // smaller pieces cannot hold a foot anyway
   double carrot_distance_m = 1.0;    // navigation goal this far ahead (thesis Algorithm 3)
@@ -39,10 +43,11 @@ struct PlanningOptions {
   double max_step_dz_m = 0.26;
 };
 
-/// IRIS regions for the walkable convex pieces (or hulls) of `regions`: each is
-/// A [x y yaw]^T <= b such that a foot centred at (x, y) with that yaw lies wholly inside the
-/// piece (projected on xy), for yaw within yaw_window_rad of heading_rad. Pieces too steep,
-/// too small or too narrow for the foot are left out.
+/// IRIS regions for the walkable convex pieces (or hulls) of `regions`, as A [x y yaw]^T <= b
+/// on the piece's plane. With shrink_for_foot, a foot centred at (x, y) with that yaw lies
+/// wholly inside the piece (projected on xy) for yaw within yaw_window_rad of heading_rad;
+/// without, the rows are the piece's own edges (no yaw term). Pieces too steep, too small
+/// or too narrow for the foot are left out either way.
 std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
                                                   double heading_rad, const PlanningOptions& options);
 
