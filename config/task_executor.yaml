@@ -1,5 +1,6 @@
 # task-executor parameters. Sequences live in config/tasks/*.yaml.
 goal_tolerance_m: 0.3          # the walk is done when the stance frame is this close to the goal
+cloud: lidar                   # lidar | stereo: which cloud continuous walking segments (--cloud overrides)
 
 planning:                      # how regions become a footstep-plan request
   foot_length_m: 0.25          # Atlas sole

@@ -1,6 +1,7 @@
 // run-report: the report of one demo run, from its LCM log.
 //   run-report --log run.lcmlog --terrain COURSE.yaml --output-dir D [--mode lidar|stereo]
-// Writes D/report.json and D/report.png, prints a summary; exits 0 when the robot reached
+// Writes D/report.json, D/report.png and D/console.log (every command's output), prints a
+// summary; exits 0 when the robot reached
 // the goal without falling, 1 when it did not, 2 on bad arguments or an unreadable log.
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
     report["log_events"] = s.events;
     report["undecodable_events"] = s.undecodable;
     std::ofstream(out_dir + "/report.json") << report.dump(2) << "\n";
+    std::ofstream(out_dir + "/console.log") << s.console;
 
     foothold::terrain::World world(course);
     foothold::terrain::TopView view = foothold::terrain::render_top_view(world, 120.0);
@@ -105,7 +107,7 @@ int main(int argc, char** argv) {
     cv::putText(image,
                 course.name + ": " + (reached ? "reached the goal" : "did NOT reach the goal") + ", " +
                     std::to_string(s.steps) + " steps, " + std::to_string(s.falls.size()) + " falls",
-                cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
+                cv::Point(10, image.rows - 40), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
     cv::imwrite(out_dir + "/report.png", image);
 
     std::printf("course %s: %s, %d steps in %.1f s, %zu falls%s\n", course.name.c_str(),

@@ -49,7 +49,8 @@ StanceEvent to_stance_event(const drc::footstep_plan_t& msg) {
 
 }  // namespace
 
-LcmStack::LcmStack(LcmNode& node) : node_(node) {
+LcmStack::LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud)
+    : node_(node), cloud_source_(cloud_source), fresh_cloud_(fresh_cloud) {
   node_.subscribe<drc::footstep_plan_t>("NEXT_EXPECTED_DOUBLE_SUPPORT", [this](const drc::footstep_plan_t& msg, const Received&) {
     StanceEvent event = to_stance_event(msg);
     require(!stance_event_ || event.utime >= stance_event_->utime, "utime went backwards");
@@ -118,8 +119,8 @@ int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W) {
   foothold::segmentation_request_t request{};
   request.utime = now_utime();
   request.request_id = next_id_++;
-  request.source = foothold::segmentation_request_t::SOURCE_CONFIGURED;
-  request.min_cloud_utime = 0;
+  request.source = cloud_source_;
+  request.min_cloud_utime = fresh_cloud_ ? request.utime : 0;
   request.stance_frame = to_position_3d(stance_W);
   node_.publish("SEGMENTATION_REQUEST", request);
   return request.request_id;

@@ -13,7 +13,9 @@ namespace foothold::task_executor {
 
 class LcmStack : public Stack {
  public:
-  explicit LcmStack(LcmNode& node);
+  /// cloud_source: foothold::segmentation_request_t::SOURCE_*; with fresh_cloud, segmentation
+  /// waits for a cloud newer than the request (fused stereo is published on request).
+  LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud);
 
   int64_t now_utime() const override;
   void say(const std::string& text) override;
@@ -33,6 +35,8 @@ class LcmStack : public Stack {
 
  private:
   LcmNode& node_;
+  int8_t cloud_source_;
+  bool fresh_cloud_;
   std::optional<StanceEvent> stance_event_;
   std::optional<drc::plan_status_t> plan_status_;
   std::optional<foothold::operator_prompt_t> pending_prompt_;

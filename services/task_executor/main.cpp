@@ -3,6 +3,7 @@
 // TASK_COMMAND starts, pauses, continues, steps and resets; TASK_STATUS reports at 2 Hz and
 // on every change; continuous walking publishes REPLAN_LATENCY per re-plan and logs the
 // per-stage p50/p95/max when the walk ends.
+#include <foothold/segmentation_request_t.hpp>
 #include <foothold/task_command_t.hpp>
 #include <foothold/task_status_t.hpp>
 
@@ -24,10 +25,12 @@ namespace {
 
 const char* kUsage =
     "usage: task-executor [--config FILE] [--sequence NAME|FILE] [--goal X,Y | --terrain COURSE.yaml]\n"
+    "                     [--cloud lidar|stereo]\n"
     "  --config FILE        executor parameters (default config/task_executor.yaml)\n"
     "  --sequence NAME      start this sequence at once (config/tasks/NAME.yaml, or a file path)\n"
     "  --goal X,Y           the course goal, world frame, metres\n"
-    "  --terrain FILE       take the goal from a terrain course file\n";
+    "  --terrain FILE       take the goal from a terrain course file\n"
+    "  --cloud SOURCE       segment the LIDAR sweep (default) or the fused stereo cloud\n";
 
 std::string sequence_path(const std::string& name) {
   const bool is_path = name.find('/') != std::string::npos || (name.size() > 5 && name.substr(name.size() - 5) == ".yaml");
@@ -117,7 +120,7 @@ void report_walk(const te::ContinuousWalkTask& walk) {
 
 int main(int argc, char** argv) {
   foothold::log::set_program_name("task-executor");
-  const auto args = foothold::Args::parse_or_exit(argc, argv, {"--config", "--sequence", "--goal", "--terrain"}, {}, kUsage);
+  const auto args = foothold::Args::parse_or_exit(argc, argv, {"--config", "--sequence", "--goal", "--terrain", "--cloud"}, {}, kUsage);
   try {
     const foothold::Config config =
         foothold::Config::load(args.get("--config", foothold::config_path("task_executor.yaml")));
@@ -130,8 +133,15 @@ int main(int argc, char** argv) {
       defaults.goal_xy = {goal[0], goal[1]};
     }
 
+    const std::string cloud = args.get("--cloud", config.get<std::string>("cloud", "lidar"));
+    if (cloud != "lidar" && cloud != "stereo") throw std::invalid_argument("--cloud: expected lidar or stereo, got '" + cloud + "'");
+    const bool stereo = cloud == "stereo";
     foothold::LcmNode node;
-    te::LcmStack stack(node);
+    // Fused stereo is published on request, so wait for the cloud the request triggers.
+    te::LcmStack stack(node,
+                       stereo ? foothold::segmentation_request_t::SOURCE_STEREO
+                              : foothold::segmentation_request_t::SOURCE_LIDAR,
+                       /*fresh_cloud=*/stereo);
     te::TaskQueue queue;
     std::vector<const te::ContinuousWalkTask*> walks;
     bool changed = true;

@@ -134,7 +134,7 @@ drc::footstep_plan_t plan_to_message(const drc::footstep_plan_request_t& req, co
     f.pos = to_position_3d(make_isometry(s.p_W.x(), s.p_W.y(), s.p_W.z(), s.rpy_rad.x(), s.rpy_rad.y(), s.rpy_rad.z()));
     f.id = id++;
     f.is_right_foot = s.foot == Foot::kRight;
-    f.is_in_contact = true;
+    f.is_in_contact = false;  // a step to take; in-contact footsteps are the starting stance
     f.num_terrain_pts = 0;
     f.infeasibility = miss;
     f.params = req.default_step_params;

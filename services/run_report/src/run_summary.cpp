@@ -1,6 +1,7 @@
 #include "foothold/run_report/run_summary.hpp"
 
 #include <drc/footstep_plan_t.hpp>
+#include <bot_procman/printf_t.hpp>
 #include <foothold/atlas_behavior_state_t.hpp>
 #include <foothold/atlas_robot_state_t.hpp>
 #include <foothold/atlas_step_feedback_t.hpp>
@@ -109,6 +110,9 @@ RunSummary summarize_log(const std::string& log_path, int last_snapshots) {
         }
         snapshots.push_back(std::move(hulls));
         while (static_cast<int>(snapshots.size()) > last_snapshots) snapshots.pop_front();
+      } else if (event.channel == "PMD_PRINTF") {
+        const auto msg = event.decode<bot_procman::printf_t>();
+        s.console += msg.text;
       } else if (event.channel == "COMMITTED_FOOTSTEP_PLAN") {
         const auto msg = event.decode<drc::footstep_plan_t>();
         if (first_commit == 0) first_commit = event.timestamp;

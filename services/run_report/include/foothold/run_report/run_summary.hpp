@@ -46,6 +46,8 @@ struct RunSummary {
   // For the picture
   std::vector<Footprint> planned;                    // every committed step
   std::vector<std::vector<Eigen::Vector3d>> last_regions;  // hulls of the last snapshots
+  // Every command's output as procman forwarded it (PMD_PRINTF), in order.
+  std::string console;
   // Bookkeeping
   std::size_t events = 0;
   std::size_t undecodable = 0;
