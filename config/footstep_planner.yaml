@@ -23,3 +23,4 @@ yaw_sector_rad: 0.39269908169872414 # width of one piecewise-linear sin/cos sect
 timeout_s: 0.3                 # deadline per request
 relative_gap: 0.001            # optimality gap at which a plan counts as optimal
 goal_tolerance_m: 0.1          # a goal on a region counts as reached within this (stance centre)
+obstacle_margin_m: 0.06        # keep feet on a lower region this far from terrain standing on it

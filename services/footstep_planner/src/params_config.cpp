@@ -27,6 +27,7 @@ PlannerParams params_from_config(const Config& c) {
   length("timeout_s", &p.timeout_s);
   length("relative_gap", &p.relative_gap);
   length("goal_tolerance_m", &p.goal_tolerance_m);
+  length("obstacle_margin_m", &p.obstacle_margin_m);
   p.step_cost = c.get<double>("step_cost", p.step_cost);
   p.max_steps = c.get<int>("max_steps", p.max_steps);
   p.min_steps = c.get<int>("min_steps", p.min_steps);

@@ -121,11 +121,13 @@ std::vector<Eigen::Vector2d> edge_normals(const std::vector<Eigen::Vector2d>& po
   return normals;
 }
 
-// Convex pieces of P \ Q: piece i lies outside Q's edge i and inside its edges 0..i-1.
+// Convex pieces of P \ (Q grown by margin_m): piece i lies outside Q's edge i (moved out by
+// the margin) and inside its edges 0..i-1.
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
-                                                   const std::vector<Eigen::Vector2d>& q) {
+                                                   const std::vector<Eigen::Vector2d>& q, double margin_m) {
   std::vector<double> off;
   const std::vector<Eigen::Vector2d> nq = edge_normals(q, &off);
+  for (double& o : off) o += margin_m;
   std::vector<std::vector<Eigen::Vector2d>> pieces;
   std::vector<Eigen::Vector2d> rest = p;
   for (size_t i = 0; i < nq.size() && rest.size() >= 3; ++i) {
@@ -162,7 +164,8 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
     else surfaces[i].walkable = true;
   }
   // Terrain above a region (a block standing on the ground, a barrier's top over its
-  // ledge) is solid between the two: those parts of the lower region cannot be stepped on.
+  // ledge) is solid between the two: those parts of the lower region cannot be stepped on,
+  // nor the obstacle_margin_m around them (a segmented top lies inside the true edges).
   const double kClearance_m = 0.02, kRobotHeight_m = 2.0;
   std::vector<Region> out;
   const double half_width = 0.5 * params.foot_width_m;
@@ -188,10 +191,12 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
-          for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
+          for (const auto& v : piece) {
+            disjoint = disjoint && normals[e].dot(v) >= off[e] + params.obstacle_margin_m - 1e-9;
+          }
         }
         if (disjoint) next.push_back(piece);
-        else for (auto& sub : subtract(piece, top.polygon_xy)) next.push_back(std::move(sub));
+        else for (auto& sub : subtract(piece, top.polygon_xy, params.obstacle_margin_m)) next.push_back(std::move(sub));
       }
       pieces = std::move(next);
     }

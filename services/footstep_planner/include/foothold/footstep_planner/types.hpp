@@ -78,6 +78,9 @@ struct PlannerParams {
   /// A goal that lies on a region counts as reached when the final stance's centre is
   /// this close to it; otherwise the plan is reported infeasible or timeout (with its steps).
   double goal_tolerance_m = 0.1;
+  /// A lower region is kept this far (xy) from terrain standing on it: segmented polygons lie
+  /// a few centimetres inside the true edges, and a foot beside a block must not touch it.
+  double obstacle_margin_m = 0.06;
   /// Relative optimality gap at which the search stops and calls the plan optimal.
   double relative_gap = 1e-3;
 };

@@ -1,0 +1,9 @@
+# The main job end to end, thin and fast: procman starts the whole constellation in a
+# private network and the simulated Atlas walks the flat course by continuous re-planning.
+# Serial, so the re-plan deadlines are not fought over by other tests.
+add_test(NAME test_demo_walks_flat_course
+  COMMAND "${CMAKE_SOURCE_DIR}/scripts/demo" --terrain "${CMAKE_SOURCE_DIR}/config/terrain/flat.yaml"
+          --step-time 1.6 --timeout 240)
+set_tests_properties(test_demo_walks_flat_course PROPERTIES
+  TIMEOUT 420 RUN_SERIAL TRUE LABELS "e2e"
+  ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
