@@ -17,6 +17,6 @@ planning:                      # how regions become a footstep-plan request
 
 walking:
   commit_margin_s: 0.05        # commit at least this long before the swing foot lands
-  standing_deadline_s: 2.0     # re-plan budget while standing
+  standing_deadline_s: 10.0    # re-plan budget while standing (the first LIDAR sweep takes ~6 s)
   standing_retry_s: 0.5        # standing short of the goal with nothing in flight: re-plan after
   timeout_s: 900.0

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "foothold/common/args.hpp"
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string out_dir = *args.get("--output-dir");
+  std::filesystem::create_directories(out_dir);
   try {
     const foothold::terrain::Course course = foothold::terrain::load_course(*args.get("--terrain"));
     const rr::RunSummary s = rr::summarize_log(*args.get("--log"));

@@ -339,6 +339,28 @@ TEST(SteppingSimFalls, NinetyPercentSupportIsEnough) {
   EXPECT_EQ(sim.behavior().fall_count, 0) << sim.behavior().fall_detail;
 }
 
+TEST(SteppingSimFalls, CoplanarBlocksEitherSideOfACrackCarryTheFoot) {
+  // Two blocks of the same height with a 1 cm crack (x 0.295..0.305) under the middle of
+  // the sole; the left foot starts on the first.
+  auto world = make_world("  - {center: [0.1, 0.13, 0.07], size: [0.39, 0.2, 0.14]}\n"
+                          "  - {center: [0.5, 0.13, 0.07], size: [0.39, 0.2, 0.14]}\n");
+  SteppingSim sim(*world, fast_options());
+  std::string why;
+  ASSERT_TRUE(sim.submit(1, {step_at(0, Foot::kLeft, 0.3, 0.13, 0.14)}, &why)) << why;
+  run_for(&sim, 1.5);
+  EXPECT_EQ(sim.behavior().fall_count, 0) << sim.behavior().fall_detail;
+}
+
+TEST(SteppingSimFalls, BlocksOfDifferentHeightUnderOneSoleFall) {
+  // The same crack, but the second block is 2 cm higher: the sole rests on its edge.
+  auto world = make_world("  - {center: [0.1, 0.13, 0.07], size: [0.39, 0.2, 0.14]}\n"
+                          "  - {center: [0.5, 0.13, 0.08], size: [0.39, 0.2, 0.16]}\n");
+  SteppingSim sim(*world, fast_options());
+  std::string why;
+  ASSERT_TRUE(sim.submit(1, {step_at(0, Foot::kLeft, 0.3, 0.13, 0.16)}, &why)) << why;
+  EXPECT_EQ(run_to_fall(&sim, 2.0).reason, FallReason::kSupport);
+}
+
 TEST(SteppingSimFalls, SettlesOnABoxTopWhateverTheCommandedHeight) {
   auto world = make_world("  - {center: [0.35, 0.13, 0.07], size: [0.4, 0.4, 0.14]}\n");
   SteppingSim sim(*world, fast_options());

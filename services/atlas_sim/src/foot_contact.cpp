@@ -44,14 +44,19 @@ Landing settle_foot(const terrain::World& world, const ContactOptions& options, 
   }
   if (!any) return landing;
 
+  constexpr double kOnPlane_m = 0.005;
+  const double kSameNormalCos = std::cos(2.0 * M_PI / 180.0);
+  const Eigen::Vector3d top_normal = top.normal_W.normalized();
   int on_face = 0;
   for (int i = 0; i < n_along; ++i) {
     for (int j = 0; j < n_across; ++j) {
       double px, py;
       sample_xy(i, j, &px, &py);
       terrain::RayHit hit;
-      if (world.surface_below(px, py, z_from_m, &hit) && hit.box == top.box &&
-          hit.face == top.face) {
+      // Coplanar faces (block tops either side of a crack) carry the foot as one plane.
+      if (world.surface_below(px, py, z_from_m, &hit) &&
+          std::abs(top_normal.dot(hit.point_W - top.point_W)) <= kOnPlane_m &&
+          top_normal.dot(hit.normal_W.normalized()) >= kSameNormalCos) {
         ++on_face;
       }
     }

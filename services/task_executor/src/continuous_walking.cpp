@@ -78,7 +78,9 @@ TaskResult ContinuousWalkTask::tick(Stack& stack) {
       if (auto regions = stack.take_regions(segmentation_request_)) {
         on_regions(stack, *regions);
       } else if (now > record_.deadline_utime) {
-        finish_replan(stack, Outcome::OUTCOME_MISSED_DEADLINE, "segmentation did not answer in time");
+        // Standing, nothing is missed: the robot waits (the first LIDAR sweep takes seconds).
+        finish_replan(stack, event_.standing ? Outcome::OUTCOME_NO_REGIONS : Outcome::OUTCOME_MISSED_DEADLINE,
+                      "segmentation did not answer in time");
       }
       return TaskResult::running();
     }
@@ -86,7 +88,8 @@ TaskResult ContinuousWalkTask::tick(Stack& stack) {
       if (auto reply = stack.take_plan(plan_request_utime_)) {
         on_plan(stack, *reply);
       } else if (now > record_.deadline_utime) {
-        finish_replan(stack, Outcome::OUTCOME_MISSED_DEADLINE, "the planner did not answer in time");
+        finish_replan(stack, event_.standing ? Outcome::OUTCOME_NO_PLAN : Outcome::OUTCOME_MISSED_DEADLINE,
+                      "the planner did not answer in time");
       }
       return TaskResult::running();
     }

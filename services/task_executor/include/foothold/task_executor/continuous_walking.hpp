@@ -18,7 +18,7 @@ namespace foothold::task_executor {
 
 struct WalkingOptions {
   double commit_margin_s = 0.05;    // commit at least this long before the swing foot lands
-  double standing_deadline_s = 2.0; // re-plan budget while standing still
+  double standing_deadline_s = 10.0;  // re-plan budget while standing (the first sweep takes ~6 s)
   double standing_retry_s = 0.5;    // standing, not at the goal, nothing in flight: re-plan after
   double timeout_s = 900.0;         // give up on the walk
   int max_consecutive_failures = 20;  // while standing: then the task fails (the queue pauses)
