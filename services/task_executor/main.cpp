@@ -45,6 +45,7 @@ te::SequenceDefaults load_defaults(const foothold::Config& config) {
   p.foot_length_m = config.get<double>("planning.foot_length_m", p.foot_length_m);
   p.foot_width_m = config.get<double>("planning.foot_width_m", p.foot_width_m);
   p.shrink_for_foot = config.get<bool>("planning.shrink_for_foot", p.shrink_for_foot);
+  p.edge_margin_m = config.get<double>("planning.edge_margin_m", p.edge_margin_m);
   p.yaw_window_rad = config.get<double>("planning.yaw_window_rad", p.yaw_window_rad);
   p.max_slope_deg = config.get<double>("planning.max_slope_deg", p.max_slope_deg);
   p.min_region_area_m2 = config.get<double>("planning.min_region_area_m2", p.min_region_area_m2);

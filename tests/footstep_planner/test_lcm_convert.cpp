@@ -51,7 +51,8 @@ drc::footstep_plan_request_t step_up_request() {
 }  // namespace
 
 TEST(LcmConvert, RequestToPlanAndBack) {
-  const drc::footstep_plan_request_t req = step_up_request();
+  drc::footstep_plan_request_t req = step_up_request();
+  req.params.leading_foot = drc::footstep_plan_params_t::LEAD_AUTO;  // 0 would mean LEAD_LEFT
   PlannerParams defaults;
   defaults.timeout_s = 3.0;
   PlannerParams params;
@@ -70,9 +71,20 @@ TEST(LcmConvert, RequestToPlanAndBack) {
     const auto& f = msg.footsteps[i];
     EXPECT_EQ(f.is_right_foot, plan.steps[i].foot == Foot::kRight);
     EXPECT_EQ(f.infeasibility, 0.0);
+    EXPECT_FALSE(f.is_in_contact);  // steps to take, not the stance
     EXPECT_NEAR(f.pos.translation.z, msg.iris_region_assignments[i] == 1 ? 0.12 : 0.0, 1e-9);
   }
   EXPECT_EQ(msg.iris_region_assignments.back(), 1);
+  EXPECT_FALSE(problem.first_foot.has_value());  // LEAD_AUTO
+}
+
+TEST(LcmConvert, LeadingFootBecomesTheFirstFoot) {
+  drc::footstep_plan_request_t req = step_up_request();
+  PlannerParams defaults, params;
+  req.params.leading_foot = drc::footstep_plan_params_t::LEAD_RIGHT;
+  EXPECT_EQ(problem_from_request(req, defaults, &params).first_foot, Foot::kRight);
+  req.params.leading_foot = drc::footstep_plan_params_t::LEAD_LEFT;
+  EXPECT_EQ(problem_from_request(req, defaults, &params).first_foot, Foot::kLeft);
 }
 
 TEST(LcmConvert, RejectsBadRequests) {

@@ -45,6 +45,19 @@ TEST(Planner, FlatStraight) {
   EXPECT_NEAR(plan.steps.back().rpy_rad.z(), 0.0, 0.02);
 }
 
+TEST(Planner, FirstFootIsHonoured) {
+  // A re-plan while the left foot swings must start with the right foot, and vice versa.
+  for (Foot first : {Foot::kLeft, Foot::kRight}) {
+    Problem p = scenes::flat(1.5, 0.0, 0.0);
+    p.first_foot = first;
+    const PlannerParams params = test_params();
+    const Plan plan = plan_footsteps(p, params);
+    expect_reaches_goal(p, params, plan);
+    ASSERT_FALSE(plan.steps.empty());
+    EXPECT_EQ(plan.steps.front().foot, first);
+  }
+}
+
 TEST(Planner, FlatTurningInPlaceAndWalking) {
   const Problem p = scenes::flat(1.0, 1.0, M_PI / 2);
   const PlannerParams params = test_params();

@@ -74,7 +74,8 @@ TEST(IrisRegions, UnshrunkRegionsAreThePieceItself) {
   const auto iris = make_iris_regions(list, 0.1, PlanningOptions{});
   ASSERT_EQ(iris.size(), 1u);
   EXPECT_EQ(iris[0].lin_con.m, 4);  // four edges, no yaw rows
-  EXPECT_TRUE(satisfies(iris[0], Eigen::Vector3d(1.01, 0.18, 2.0)));   // a corner, any yaw
+  EXPECT_TRUE(satisfies(iris[0], Eigen::Vector3d(1.03, 0.16, 2.0)));   // near a corner, any yaw
+  EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(1.01, 0.0, 0.0)));   // inside the edge margin
   EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(0.99, 0.0, 0.0)));
 }
 

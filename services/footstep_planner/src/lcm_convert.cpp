@@ -78,6 +78,8 @@ Problem problem_from_request(const drc::footstep_plan_request_t& req, const Plan
     (s.is_right_foot ? have_right : have_left) = true;
   }
   require(have_left && have_right, "existing_steps: needs the stance (a left and a right foot)");
+  if (req.params.leading_foot == drc::footstep_plan_params_t::LEAD_LEFT) problem.first_foot = Foot::kLeft;
+  if (req.params.leading_foot == drc::footstep_plan_params_t::LEAD_RIGHT) problem.first_foot = Foot::kRight;
 
   check_pose(req.goal_pos, "goal_pos");
   const Eigen::Isometry3d goal = to_isometry(req.goal_pos);

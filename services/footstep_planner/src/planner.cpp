@@ -642,10 +642,12 @@ class Search {
   double constant_ = 0.0;
 };
 
-// Is the start foot standing on a walkable region (within a few centimetres)?
+// Is the start foot standing on a walkable region? Where the robot stands is known to hold
+// it, while segmented polygons and the obstacle margin lie some centimetres inside the true
+// edges, so the foot's centre may sit up to 12 cm outside a region at its height.
 bool on_some_region(const std::vector<Region>& regions, const Eigen::Vector3d& p) {
   for (const Region& r : regions)
-    if (r.signed_distance(p.head<2>()) <= 0.05 && std::abs(r.height(p.x(), p.y()) - p.z()) <= 0.1) return true;
+    if (r.signed_distance(p.head<2>()) <= 0.12 && std::abs(r.height(p.x(), p.y()) - p.z()) <= 0.1) return true;
   return false;
 }
 
@@ -701,8 +703,10 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
     }
   }
   std::vector<SubProblem> subs;
-  for (Foot lead : {Foot::kLeft, Foot::kRight})
+  for (Foot lead : {Foot::kLeft, Foot::kRight}) {
+    if (problem.first_foot && lead != *problem.first_foot) continue;
     for (int n = min_steps; n <= params.max_steps; ++n) subs.push_back({lead, n, -kInf, {}});
+  }
 
   BandedQp qp;
   double incumbent = kInf;

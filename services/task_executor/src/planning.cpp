@@ -76,7 +76,7 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     if (edge.norm() < 1e-6) continue;
     const Eigen::Vector2d a = Eigen::Vector2d(edge.y(), -edge.x()).normalized();  // outward (CCW)
     const double shrink = max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width);
-    rows.emplace_back(a.x(), a.y(), a.dot(poly[i]) - shrink);
+    rows.emplace_back(a.x(), a.y(), a.dot(poly[i]) - options.edge_margin_m - shrink);
   }
   // The shrunk region must still hold a foot centre: test the vertex centroid.
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
@@ -90,7 +90,7 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     for (std::size_t i = 0, r = 0; i < poly.size(); ++i) {
       const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
       if (edge.norm() < 1e-6) continue;
-      rows[r++].z() = Eigen::Vector2d(edge.y(), -edge.x()).normalized().dot(poly[i]);
+      rows[r++].z() = Eigen::Vector2d(edge.y(), -edge.x()).normalized().dot(poly[i]) - options.edge_margin_m;
     }
   }
 

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct Problem {
   FootPose start_left;
   FootPose start_right;
   Goal goal;
+  /// The foot that must take the first step (a re-plan while the other foot swings); empty:
+  /// the planner chooses.
+  std::optional<Foot> first_foot;
 };
 
 /// Atlas defaults from the issue (Deits & Tedrake's DRC parameters). All lengths in metres

@@ -24,6 +24,9 @@ struct PlanningOptions {
   // footstep-planner does) or, shrink_for_foot, the set of foot centres and yaws for which
   // the whole foot is inside, for yaw within yaw_window_rad of the heading.
   bool shrink_for_foot = false;
+  // Segmented edges are uncertain by a centimetre or two and atlas-sim falls below 90 %
+  // support: every region edge is moved this far inwards first.
+  double edge_margin_m = 0.02;
   double yaw_window_rad = 0.4;
   double max_slope_deg = 25.0;       // steeper regions are not walkable (atlas-sim falls)
   double min_region_area_m2 = 0.02;  // smaller pieces cannot hold a foot anyway
