@@ -89,6 +89,20 @@ TEST(IrisRegions, SteepSmallAndNarrowPiecesAreLeftOut) {
   EXPECT_EQ(make_iris_regions(list_of({tilted_ok}), 0.0, options).size(), 1u);
 }
 
+TEST(Planning, StanceSolesBecomeRegionsExactlyUnderTheFeet) {
+  Stance stance;
+  stance.left_W = make_isometry(1.0, 0.13, 0.2, 0, 0.1, 0.3);
+  stance.right_W = make_isometry(1.0, -0.13, 0.2, 0, 0, 0);
+  PlanningOptions options;
+  const auto iris = stance_iris_regions(stance, 0.0, options);
+  ASSERT_EQ(iris.size(), 2u);
+  // After the edge margin, each region is the sole: its centre is in, 13 cm ahead is out.
+  const Eigen::Vector3d centre(1.0, -0.13, 0.0), ahead(1.13, -0.13, 0.0);
+  EXPECT_TRUE(satisfies(iris[1], centre));
+  EXPECT_FALSE(satisfies(iris[1], ahead));
+  EXPECT_NEAR(iris[1].seed_pose.translation.z, 0.2, 1e-6);
+}
+
 TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {
   const Eigen::Isometry3d stance = make_isometry(0, 0, 0.1, 0, 0, 0);
   const Eigen::Isometry3d far = carrot_goal(stance, {3.0, 3.0}, 1.0);

@@ -126,6 +126,9 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
                   "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
     return;
   }
+  for (auto& sole : stance_iris_regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
+    iris.push_back(std::move(sole));
+  }
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
   plan_request_utime_ = stack.now_utime();
   stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), planning_,

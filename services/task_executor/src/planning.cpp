@@ -49,8 +49,11 @@ double polygon_area_xy(const std::vector<Eigen::Vector2d>& poly) {
   return 0.5 * area;
 }
 
+// require_foot_fits: leave out pieces too small or too narrow for a foot (not for the
+// stance soles, which hold the feet by definition).
 void add_region(const std::vector<std::vector<float>>& vertices, const double normal[3], double offset,
-                double heading_rad, const PlanningOptions& options, std::vector<drc::iris_region_t>* out) {
+                double heading_rad, const PlanningOptions& options, bool require_foot_fits,
+                std::vector<drc::iris_region_t>* out) {
   if (vertices.size() < 3) return;
   std::vector<Eigen::Vector2d> poly;
   poly.reserve(vertices.size());
@@ -63,7 +66,7 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     std::reverse(poly.begin(), poly.end());
     area = -area;
   }
-  if (area < options.min_region_area_m2) return;
+  if (require_foot_fits && area < options.min_region_area_m2) return;
 
   const double yaw_lo = heading_rad - options.yaw_window_rad;
   const double yaw_hi = heading_rad + options.yaw_window_rad;
@@ -83,7 +86,7 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
   for (const auto& p : poly) centroid += p;
   centroid /= static_cast<double>(poly.size());
   for (const auto& row : rows) {
-    if (row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
+    if (require_foot_fits && row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
   }
   if (!options.shrink_for_foot) {
     // The planner does the containment: send the piece's own edges.
@@ -142,11 +145,30 @@ std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_
     if (!n.allFinite() || n.norm() < 0.5 || n.z() / n.norm() < min_nz) continue;
     if (region.n_convex_pieces > 0) {
       for (const auto& piece : region.convex_pieces) {
-        add_region(piece.vertices, region.normal, region.offset, heading_rad, options, &out);
+        add_region(piece.vertices, region.normal, region.offset, heading_rad, options, true, &out);
       }
     } else {
-      add_region(region.hull, region.normal, region.offset, heading_rad, options, &out);
+      add_region(region.hull, region.normal, region.offset, heading_rad, options, true, &out);
     }
+  }
+  return out;
+}
+
+std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
+                                                    const PlanningOptions& options) {
+  std::vector<drc::iris_region_t> out;
+  for (const Eigen::Isometry3d* X_WF : {&stance.left_W, &stance.right_W}) {
+    const Eigen::Vector3d n = X_WF->linear().col(2);
+    const double normal[3] = {n.x(), n.y(), n.z()};
+    // Grown by the edge margin, so that after it the region is the sole itself.
+    const double hx = 0.5 * options.foot_length_m + options.edge_margin_m;
+    const double hy = 0.5 * options.foot_width_m + options.edge_margin_m;
+    std::vector<std::vector<float>> sole;
+    for (const auto& [u, v] : {std::pair{hx, -hy}, {hx, hy}, {-hx, hy}, {-hx, -hy}}) {
+      const Eigen::Vector3d p = *X_WF * Eigen::Vector3d(u, v, 0.0);
+      sole.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+    }
+    add_region(sole, normal, -n.dot(X_WF->translation()), heading_rad, options, false, &out);
   }
   return out;
 }

@@ -54,6 +54,11 @@ struct PlanningOptions {
 std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
                                                   double heading_rad, const PlanningOptions& options);
 
+/// The soles of the stance as two regions: where the robot stands holds it, whether or not
+/// the sensors see it (the LIDAR rarely sees under its own feet), so a plan can always start.
+std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
+                                                    const PlanningOptions& options);
+
 /// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
 /// itself when closer), facing along that direction; z from the stance.
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
