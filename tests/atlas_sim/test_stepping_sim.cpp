@@ -351,6 +351,16 @@ TEST(SteppingSimFalls, CoplanarBlocksEitherSideOfACrackCarryTheFoot) {
   EXPECT_EQ(sim.behavior().fall_count, 0) << sim.behavior().fall_detail;
 }
 
+TEST(SteppingSimFalls, ACrackDiagonallyUnderATurnedSoleStillCarriesIt) {
+  auto world = make_world("  - {center: [0.1, 0.15, 0.07], size: [0.39, 0.25, 0.14]}\n"
+                          "  - {center: [0.5, 0.15, 0.07], size: [0.39, 0.25, 0.14]}\n");
+  SteppingSim sim(*world, fast_options());
+  std::string why;
+  ASSERT_TRUE(sim.submit(1, {step_at(0, Foot::kLeft, 0.3, 0.15, 0.14, 0.3)}, &why)) << why;
+  run_for(&sim, 1.5);
+  EXPECT_EQ(sim.behavior().fall_count, 0) << sim.behavior().fall_detail;
+}
+
 TEST(SteppingSimFalls, BlocksOfDifferentHeightUnderOneSoleFall) {
   // The same crack, but the second block is 2 cm higher: the sole rests on its edge.
   auto world = make_world("  - {center: [0.1, 0.13, 0.07], size: [0.39, 0.2, 0.14]}\n"

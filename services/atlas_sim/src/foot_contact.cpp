@@ -2,9 +2,37 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace foothold::atlas_sim {
 namespace {
+
+// Area of the convex hull of `points` (Andrew's monotone chain; sorts in place).
+double hull_area(std::vector<Eigen::Vector2d>* points, std::vector<Eigen::Vector2d>* hull) {
+  auto& p = *points;
+  if (p.size() < 3) return 0.0;
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  hull->assign(2 * p.size(), Eigen::Vector2d::Zero());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross((*hull)[k - 2], (*hull)[k - 1], p[i]) <= 0) --k;
+    (*hull)[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, lower = k + 1; i > 0; --i) {
+    while (k >= lower && cross((*hull)[k - 2], (*hull)[k - 1], p[i - 1]) <= 0) --k;
+    (*hull)[k++] = p[i - 1];
+  }
+  double area2 = 0.0;
+  for (std::size_t i = 0; i + 1 < k; ++i) {
+    area2 += (*hull)[i].x() * (*hull)[i + 1].y() - (*hull)[i + 1].x() * (*hull)[i].y();
+  }
+  return 0.5 * std::abs(area2);
+}
 
 double smoothstep(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -47,27 +75,33 @@ Landing settle_foot(const terrain::World& world, const ContactOptions& options, 
   constexpr double kOnPlane_m = 0.005;
   const double kSameNormalCos = std::cos(2.0 * M_PI / 180.0);
   const Eigen::Vector3d top_normal = top.normal_W.normalized();
-  int on_face = 0;
+  // The support polygon: the convex hull of the sole cells resting on the landing plane
+  // (coplanar faces either side of a crack carry the foot together, as a real sole would
+  // bridge it). Buffers are reused, so a landing allocates nothing after the first.
+  thread_local std::vector<Eigen::Vector2d> corners, hull;
+  corners.clear();
   for (int i = 0; i < n_along; ++i) {
     for (int j = 0; j < n_across; ++j) {
       double px, py;
       sample_xy(i, j, &px, &py);
       terrain::RayHit hit;
-      // Coplanar faces (block tops either side of a crack) carry the foot as one plane.
       if (world.surface_below(px, py, z_from_m, &hit) &&
           std::abs(top_normal.dot(hit.point_W - top.point_W)) <= kOnPlane_m &&
           top_normal.dot(hit.normal_W.normalized()) >= kSameNormalCos) {
-        ++on_face;
+        for (double di : {-0.5, 0.5}) {
+          for (double dj : {-0.5, 0.5}) corners.emplace_back(i + di, j + dj);
+        }
       }
     }
   }
+  const double on_face = hull_area(&corners, &hull);
 
   Eigen::Vector3d n = top.normal_W.normalized();
   if (n.z() < 0.0) n = -n;
   landing.found = true;
   landing.box = top.box;
   landing.face = top.face;
-  landing.support_fraction = static_cast<double>(on_face) / (n_along * n_across);
+  landing.support_fraction = on_face / (n_along * n_across);
   landing.slope_deg = std::acos(std::clamp(n.z(), -1.0, 1.0)) * 180.0 / M_PI;
 
   const Eigen::Vector3d heading(c, s, 0.0);

@@ -27,15 +27,16 @@ struct Landing {
   Eigen::Isometry3d X_WF = Eigen::Isometry3d::Identity();  // settled sole frame in world
   int box = -1;                     // face landed on: box index (-1 ground) and face id
   int face = -1;
-  double support_fraction = 0.0;    // fraction of the sole samples on that face's plane, 0..1
+  double support_fraction = 0.0;    // support polygon on that face's plane / sole area, 0..1
   double slope_deg = 0.0;           // angle of that face's normal from +z
 };
 
 /// Drops a foot with sole centre (x, y) and heading yaw_rad from z_from down onto the course.
 /// It rests on the face of the highest point under the sole; its z axis becomes that face's
-/// normal and its x axis the heading projected onto the face. support_fraction counts only
-/// the samples on that face's plane (within 5 mm and 2 degrees: coplanar block tops either
-/// side of a crack carry a foot together), so a foot half over an edge reports about 0.5.
+/// normal and its x axis the heading projected onto the face. support_fraction is the area of
+/// the support polygon (the convex hull of the sole cells resting on that face's plane, within
+/// 5 mm and 2 degrees) over the sole's: coplanar block tops either side of a crack carry a
+/// foot together, and a foot half over an edge reports about 0.5.
 Landing settle_foot(const terrain::World& world, const ContactOptions& options, double x_m,
                     double y_m, double yaw_rad, double z_from_m);
 
