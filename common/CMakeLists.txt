@@ -8,6 +8,7 @@ add_library(foothold_common
   src/config.cpp
   src/args.cpp
   src/geometry.cpp
+  src/stats.cpp
   src/lcm_decode.cpp
   src/lcm_node.cpp
   src/eventlog.cpp)

@@ -19,7 +19,7 @@ fusion:
 reset_jump_m: 0.5                  # camera jumps larger than this restart the volume
 
 service:
-  publish: on_request               # every_frame | on_request (SEGMENTATION_REQUEST)
+  publish: every_frame             # every_frame | on_request (SEGMENTATION_REQUEST)
   cloud: volume                    # STEREO_FUSED_CLOUD: volume (all fused surface) | view (raycast)
   max_pose_gap_s: 0.1              # POSE_BODY must be this close to the image time
 

@@ -4,7 +4,7 @@
 segmentation:
   threads: 2
   crop:
-    radius_m: 3.0              # horizontal crop around the stance frame; 0 = off
+    radius_m: 0.0              # horizontal crop around the stance frame; 0 = off
   voxel:
     leaf_m: 0.005              # thesis: 0.5 cm
     max_points: 1000000        # after downsampling; the leaf doubles until the cloud fits
@@ -22,7 +22,7 @@ segmentation:
     max_tilt_deg: 20.0
     iterations: 200
     sample_points: 4000
-    report_as_region: true     # the courses' ground is walkable everywhere
+    report_as_region: false
   neighborhood:
     radius_m: 0.05             # thesis: 5 cm
     max_neighbors: 24
@@ -49,11 +49,11 @@ segmentation:
     min_piece_area_m2: 0.005
 
 service:
-  source: both                 # lidar | stereo | both (a request's own source picks between them)
+  source: lidar                # lidar | stereo | both
   lidar_channel: LIDAR_SWEEP_CLOUD
   stereo_channel: STEREO_FUSED_CLOUD
   state_channel: EST_ROBOT_STATE
   request_channel: SEGMENTATION_REQUEST
   output_channel: TERRAIN_REGIONS
-  segment_every_cloud: false   # true: also publish (request_id 0) after every new cloud
+  segment_every_cloud: true    # publish (request_id 0) after every new cloud
   max_cloud_points: 10000000

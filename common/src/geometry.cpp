@@ -58,6 +58,14 @@ Eigen::Isometry3d to_isometry(const bot_core::position_3d_t& pose) {
   return X;
 }
 
+Eigen::Isometry3d to_isometry_as_sent(const bot_core::position_3d_t& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pose.translation.x, pose.translation.y, pose.translation.z);
+  X.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+                   .toRotationMatrix();
+  return X;
+}
+
 Eigen::Isometry3d to_isometry(const bot_core::rigid_transform_t& transform) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(transform.trans[0], transform.trans[1], transform.trans[2]);

@@ -43,15 +43,6 @@ const char* kUsage =
 // Atlas's mass, for the foot force estimate a controller-less robot state lacks.
 constexpr double kRobotWeight_N = 155.0 * 9.81;
 
-// The rotation as sent, not normalised, so that a non-unit quaternion is caught by the
-// bridge's check instead of silently repaired.
-Eigen::Isometry3d raw_pose(const bot_core::position_3d_t& pose) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(pose.translation.x, pose.translation.y, pose.translation.z);
-  X.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
-                   .toRotationMatrix();
-  return X;
-}
 
 class BridgeNode {
  public:
@@ -100,7 +91,7 @@ class BridgeNode {
     for (const drc::footstep_t& f : msg.footsteps) {
       PlanStep s;
       s.foot = f.is_right_foot ? Foot::kRight : Foot::kLeft;
-      s.X_WF = raw_pose(f.pos);
+      s.X_WF = to_isometry_as_sent(f.pos);
       s.in_contact = f.is_in_contact;
       s.swing_height_m = f.params.step_height > 0.0f ? f.params.step_height : f.params.bdi_lift_height;
       s.swing_s = f.params.bdi_step_duration;

@@ -64,15 +64,6 @@ int one_shot(const terrain::World& world, const SimOptions& options, const std::
   return 0;
 }
 
-// The pose as sent, the quaternion not normalised: the controller refuses a non-unit one
-// (with COMMAND_REJECTED) instead of walking to a silently repaired target.
-Eigen::Isometry3d raw_pose(const bot_core::position_3d_t& pose) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(pose.translation.x, pose.translation.y, pose.translation.z);
-  X.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
-                   .toRotationMatrix();
-  return X;
-}
 
 class SimNode {
  public:
@@ -109,7 +100,7 @@ class SimNode {
       StepTarget t;
       t.index = s.index;
       t.foot = s.is_right_foot ? Foot::kRight : Foot::kLeft;
-      t.X_WF = raw_pose(s.pose);
+      t.X_WF = to_isometry_as_sent(s.pose);
       t.swing_height_m = s.swing_height_m;
       t.swing_s = s.step_duration_s;
       t.transfer_s = s.transfer_duration_s;

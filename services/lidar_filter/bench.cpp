@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "foothold/common/stats.hpp"
 #include "foothold/common/args.hpp"
 #include "foothold/common/config.hpp"
 #include "foothold/common/eventlog.hpp"
@@ -44,11 +45,6 @@ double thread_cpu_us() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return t.tv_sec * 1e6 + t.tv_nsec * 1e-3;
-}
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 int run_speed(SweepOptions options, int lines) {
@@ -91,9 +87,9 @@ int run_speed(SweepOptions options, int lines) {
     builder.finish();
     std::printf("%-8s %d lines of %d beams (validate + filter + self boxes + per-beam transform), per line: "
                 "wall median %.1f us, p90 %.1f us, p99 %.1f us; CPU median %.1f us, p99 %.1f us; %zu points\n",
-                method == FlyingMethod::kAngle ? "eq. 2.2" : "eq. 2.1", lines, kBeams, percentile(line_us, 0.5),
-                percentile(line_us, 0.9), percentile(line_us, 0.99), percentile(line_cpu_us, 0.5),
-                percentile(line_cpu_us, 0.99), points);
+                method == FlyingMethod::kAngle ? "eq. 2.2" : "eq. 2.1", lines, kBeams, quantile(line_us, 0.5),
+                quantile(line_us, 0.9), quantile(line_us, 0.99), quantile(line_cpu_us, 0.5),
+                quantile(line_cpu_us, 0.99), points);
   }
   return 0;
 }

@@ -14,6 +14,7 @@
 #include "foothold/common/config.hpp"
 #include "foothold/common/lcm_node.hpp"
 #include "foothold/common/log.hpp"
+#include "foothold/common/stats.hpp"
 #include "foothold/common/time.hpp"
 #include "foothold/task_executor/task_queue.hpp"
 #include "foothold/task_executor/tasks.hpp"
@@ -106,8 +107,9 @@ foothold::task_status_t to_status(const te::QueueSnapshot& s, int64_t utime) {
 void report_walk(const te::ContinuousWalkTask& walk) {
   const auto& s = walk.stats();
   auto line = [&](const char* stage, const std::vector<double>& v) {
-    foothold::log::info("latency ", stage, ": p50 ", s.percentile(v, 50), " ms, p95 ", s.percentile(v, 95),
-                        " ms, max ", s.percentile(v, 100), " ms (", v.size(), " re-plans)");
+    foothold::log::info("latency ", stage, ": p50 ", foothold::quantile(v, 0.5), " ms, p95 ",
+                        foothold::quantile(v, 0.95), " ms, max ", foothold::quantile(v, 1.0), " ms (", v.size(),
+                        " re-plans)");
   };
   foothold::log::info("continuous walking: ", walk.replans(), " re-plans, ", walk.missed_replans(), " missed");
   line("liftoff->snapshot", s.liftoff_to_snapshot);

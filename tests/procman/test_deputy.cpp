@@ -216,7 +216,9 @@ TEST_F(DeputyTest, RespawnsWithDoublingBackoff) {
   ASSERT_LE(delays_s.size(), 8u);
   double expected = 0.010;
   for (std::size_t i = 0; i < delays_s.size(); ++i) {
-    EXPECT_GE(delays_s[i], expected - 0.001) << "respawn " << i;
+    // The test sees each exit a few ms after it happens (it polls), so a delay may look
+    // slightly shorter than the back-off.
+    EXPECT_GE(delays_s[i], expected - 0.005) << "respawn " << i;
     EXPECT_LT(delays_s[i], expected + 0.040) << "respawn " << i;
     expected = std::min(2 * expected, 1.0);
   }

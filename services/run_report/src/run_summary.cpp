@@ -14,6 +14,7 @@
 #include <set>
 
 #include "foothold/common/geometry.hpp"
+#include "foothold/common/stats.hpp"
 #include "foothold/common/time.hpp"
 
 namespace foothold::run_report {
@@ -21,17 +22,9 @@ namespace foothold::run_report {
 Percentiles percentiles(std::vector<double> values) {
   Percentiles p;
   p.count = values.size();
-  if (values.empty()) return p;
-  std::sort(values.begin(), values.end());
-  auto at = [&](double q) {
-    const double rank = q * static_cast<double>(values.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
-    const std::size_t hi = std::min(values.size() - 1, lo + 1);
-    return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
-  };
-  p.p50 = at(0.5);
-  p.p95 = at(0.95);
-  p.max = values.back();
+  p.p50 = quantile(values, 0.5);
+  p.p95 = quantile(values, 0.95);
+  p.max = quantile(values, 1.0);
   return p;
 }
 

@@ -11,16 +11,6 @@ namespace foothold::task_executor {
 
 using Outcome = foothold::replan_latency_t;
 
-double StageStats::percentile(const std::vector<double>& values, double p) const {
-  if (values.empty()) return 0.0;
-  std::vector<double> sorted = values;
-  std::sort(sorted.begin(), sorted.end());
-  const double rank = p / 100.0 * static_cast<double>(sorted.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
-  const std::size_t hi = std::min(sorted.size() - 1, lo + 1);
-  return sorted[lo] + (rank - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
-}
-
 ContinuousWalkTask::ContinuousWalkTask(std::string name, Eigen::Vector2d goal_xy, double goal_tolerance_m,
                                        PlanningOptions planning, WalkingOptions walking)
     : Task(std::move(name), "continuous_walk"),

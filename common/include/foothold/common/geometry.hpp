@@ -29,6 +29,9 @@ double yaw_of(const Eigen::Matrix3d& R);
 double wrap_angle(double angle_rad);
 
 Eigen::Isometry3d to_isometry(const bot_core::position_3d_t& pose);
+/// The pose as sent, the quaternion NOT normalised, so that a check downstream can refuse a
+/// non-unit one instead of acting on a silently repaired pose.
+Eigen::Isometry3d to_isometry_as_sent(const bot_core::position_3d_t& pose);
 Eigen::Isometry3d to_isometry(const bot_core::rigid_transform_t& transform);
 Eigen::Isometry3d to_isometry(const bot_core::pose_t& pose);
 bot_core::position_3d_t to_position_3d(const Eigen::Isometry3d& X);

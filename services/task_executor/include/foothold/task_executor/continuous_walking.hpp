@@ -27,7 +27,6 @@ struct WalkingOptions {
 /// Per-stage latency statistics over the walk, milliseconds.
 struct StageStats {
   std::vector<double> liftoff_to_snapshot, snapshot_to_regions, regions_to_plan, plan_to_commit, total;
-  double percentile(const std::vector<double>& values, double p) const;
 };
 
 class ContinuousWalkTask : public Task {
