@@ -4,8 +4,6 @@
 // build has no multisense-sim (FOOTHOLD_ONLY builds).
 #include <gtest/gtest.h>
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -14,37 +12,23 @@
 #include <vector>
 
 #include "foothold/common/pointcloud.hpp"
-
-extern char** environ;
+#include "process.hpp"
 
 namespace foothold {
 namespace {
 
-std::string bin_dir() {
-  const char* env = std::getenv("FOOTHOLD_BIN");
-  return env ? env : FOOTHOLD_BINARY_DIR "/bin";
-}
-
-int run(std::vector<std::string> argv) {
-  std::vector<char*> raw;
-  for (auto& a : argv) raw.push_back(a.data());
-  raw.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, raw[0], nullptr, nullptr, raw.data(), environ) != 0) return -1;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+// Runs a command to its end (two minutes at most); its exit status.
+int run(std::vector<std::string> argv) { return testing::ChildProcess(std::move(argv)).wait(120.0); }
 
 TEST(LidarFilterWithSimulator, PlacesEveryReturnWhereTheSimulatorDidAndRejectsTheLegs) {
-  const std::string sim = bin_dir() + "/multisense-sim";
+  const std::string sim = testing::foothold_bin("multisense-sim");
   if (!std::ifstream(sim).good()) GTEST_SKIP() << sim << " is not built";
   const std::string dir = ::testing::TempDir() + "/lidar_filter_sim_" + std::to_string(getpid());
   ASSERT_EQ(run({"/bin/mkdir", "-p", dir}), 0);
   const std::string course = std::string(FOOTHOLD_SOURCE_DIR) + "/config/terrain/drc_finals_like.yaml";
   ASSERT_EQ(run({sim, "--terrain", course, "--sweep-at", "1,0.2,10", "--seed", "7", "--log", dir + "/raw.lcmlog"}), 0);
   ASSERT_EQ(run({sim, "--terrain", course, "--sweep-at", "1,0.2,10", "--seed", "7", "--output", dir + "/truth.pcd"}), 0);
-  ASSERT_EQ(run({bin_dir() + "/lidar-filter", "--input", dir + "/raw.lcmlog", "--output", dir + "/ours.pcd",
+  ASSERT_EQ(run({testing::foothold_bin("lidar-filter"), "--input", dir + "/raw.lcmlog", "--output", dir + "/ours.pcd",
                  "--keep-rejected"}),
             0);
 

@@ -3,8 +3,6 @@
 // the true depth the simulator writes). Skipped when the build has no multisense-sim.
 #include <gtest/gtest.h>
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -16,30 +14,16 @@
 
 #include "foothold/common/config.hpp"
 #include "foothold/stereo_filter/quality.hpp"
-
-extern char** environ;
+#include "process.hpp"
 
 namespace foothold::stereo_filter {
 namespace {
 
-std::string bin_dir() {
-  const char* env = std::getenv("FOOTHOLD_BIN");
-  return env ? env : FOOTHOLD_BINARY_DIR "/bin";
-}
-
-int run(std::vector<std::string> argv) {
-  std::vector<char*> raw;
-  for (auto& a : argv) raw.push_back(a.data());
-  raw.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, raw[0], nullptr, nullptr, raw.data(), environ) != 0) return -1;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+// Runs a command to its end (two minutes at most); its exit status.
+int run(std::vector<std::string> argv) { return testing::ChildProcess(std::move(argv)).wait(120.0); }
 
 TEST(StereoFilterWithSimulator, RemovesSimulatedSpecklesAndKeepsTheSurface) {
-  const std::string sim = bin_dir() + "/multisense-sim";
+  const std::string sim = testing::foothold_bin("multisense-sim");
   if (!std::ifstream(sim).good()) GTEST_SKIP() << sim << " is not built";
   const std::string dir = ::testing::TempDir() + "/stereo_filter_sim_" + std::to_string(getpid());
   const std::string course = std::string(FOOTHOLD_SOURCE_DIR) + "/config/terrain/drc_finals_like.yaml";
@@ -51,7 +35,7 @@ TEST(StereoFilterWithSimulator, RemovesSimulatedSpecklesAndKeepsTheSurface) {
   for (int k = 0; k < 4; ++k) {
     const std::string in = dir + "/disparity_000" + std::to_string(k) + ".png";
     const std::string out = dir + "/filtered_000" + std::to_string(k) + ".png";
-    ASSERT_EQ(run({bin_dir() + "/stereo-filter", "--input", in, "--output", out, "--camera", dir + "/camera.yaml"}), 0);
+    ASSERT_EQ(run({testing::foothold_bin("stereo-filter"), "--input", in, "--output", out, "--camera", dir + "/camera.yaml"}), 0);
     score(cv::imread(in, cv::IMREAD_UNCHANGED), cv::imread(out, cv::IMREAD_UNCHANGED),
           cv::imread(dir + "/depth_000" + std::to_string(k) + ".png", cv::IMREAD_UNCHANGED), camera, &quality);
   }
