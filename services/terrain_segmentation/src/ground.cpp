@@ -3,20 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "foothold/terrain_segmentation/random.hpp"
+
 namespace foothold::terrain_segmentation {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// xorshift32: a tiny deterministic generator (std::mt19937 state is 5 kB per stream).
-inline uint32_t next_random(uint32_t* state) {
-  uint32_t x = *state;
-  x ^= x << 13;
-  x ^= x >> 17;
-  x ^= x << 5;
-  *state = x;
-  return x;
-}
 
 }  // namespace
 

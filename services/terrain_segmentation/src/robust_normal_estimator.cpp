@@ -4,21 +4,13 @@
 #include <limits>
 
 #include "foothold/terrain_segmentation/parallel.hpp"
+#include "foothold/terrain_segmentation/random.hpp"
 
 namespace foothold::terrain_segmentation {
 namespace {
 
 // Sampled triangles must span at least this fraction of the squared radius (|a x b|).
 constexpr float kMinTriangleFraction = 0.05f;
-
-inline uint32_t next_random(uint32_t* state) {
-  uint32_t x = *state;
-  x ^= x << 13;
-  x ^= x >> 17;
-  x ^= x << 5;
-  *state = x;
-  return x;
-}
 
 // Least-squares plane (unit normal, and offset: normal . centroid) of the neighbour offsets
 // (x, y, z)[0..n) within `band` of the plane select . q = select_offset (all of them when
