@@ -96,8 +96,8 @@ TEST(Planning, StanceSolesBecomeRegionsExactlyUnderTheFeet) {
   PlanningOptions options;
   const auto iris = stance_iris_regions(stance, 0.0, options);
   ASSERT_EQ(iris.size(), 2u);
-  // After the edge margin, each region is the sole: its centre is in, 13 cm ahead is out.
-  const Eigen::Vector3d centre(1.0, -0.13, 0.0), ahead(1.13, -0.13, 0.0);
+  // After the edge margin, each region is the sole and 1 cm: its centre is in, 14 cm ahead out.
+  const Eigen::Vector3d centre(1.0, -0.13, 0.0), ahead(1.14, -0.13, 0.0);
   EXPECT_TRUE(satisfies(iris[1], centre));
   EXPECT_FALSE(satisfies(iris[1], ahead));
   EXPECT_NEAR(iris[1].seed_pose.translation.z, 0.2, 1e-6);

@@ -160,9 +160,12 @@ std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double
   for (const Eigen::Isometry3d* X_WF : {&stance.left_W, &stance.right_W}) {
     const Eigen::Vector3d n = X_WF->linear().col(2);
     const double normal[3] = {n.x(), n.y(), n.z()};
-    // Grown by the edge margin, so that after it the region is the sole itself.
-    const double hx = 0.5 * options.foot_length_m + options.edge_margin_m;
-    const double hy = 0.5 * options.foot_width_m + options.edge_margin_m;
+    // Grown by the edge margin, so that after it the region is the sole itself, plus 1 cm:
+    // a region exactly the size of a foot has no room for a foot centre, and the planner
+    // (rightly) drops such regions.
+    constexpr double kSlack_m = 0.01;
+    const double hx = 0.5 * options.foot_length_m + options.edge_margin_m + kSlack_m;
+    const double hy = 0.5 * options.foot_width_m + options.edge_margin_m + kSlack_m;
     std::vector<std::vector<float>> sole;
     for (const auto& [u, v] : {std::pair{hx, -hy}, {hx, hy}, {-hx, hy}, {-hx, -hy}}) {
       const Eigen::Vector3d p = *X_WF * Eigen::Vector3d(u, v, 0.0);
