@@ -24,47 +24,10 @@
 
 #include "foothold/common/lcm_node.hpp"
 #include "foothold/common/time.hpp"
-
-extern char** environ;
+#include "process.hpp"
 
 namespace foothold {
 namespace {
-
-std::string bin_dir() {
-  const char* env = std::getenv("FOOTHOLD_BIN");
-  return env ? env : FOOTHOLD_BINARY_DIR "/bin";
-}
-
-class Service {
- public:
-  explicit Service(const std::string& log_path) : log_path_(log_path) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 2, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::string exe = bin_dir() + "/lidar-filter";
-    std::vector<char*> argv = {exe.data(), nullptr};
-    if (posix_spawn(&pid_, exe.c_str(), &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~Service() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  bool running() const { return pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == 0; }
-  std::string log() const {
-    std::ifstream in(log_path_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-
- private:
-  std::string log_path_;
-  pid_t pid_ = -1;
-};
 
 constexpr int kBeams = 1081;
 constexpr int64_t kLine_us = 25'000;
@@ -103,8 +66,8 @@ bot_core::pose_t pose(int64_t utime) {
 
 TEST(LidarFilterService, FiltersLinesAndSurvivesBadInput) {
   const std::string log_path = ::testing::TempDir() + "/lidar_filter_service_" + std::to_string(getpid()) + ".log";
-  Service service(log_path);
-  ASSERT_TRUE(service.running()) << "cannot start " << bin_dir() << "/lidar-filter";
+  testing::LoggedService service({testing::foothold_bin("lidar-filter")}, log_path);
+  ASSERT_TRUE(service.running()) << "cannot start " << testing::foothold_bin("lidar-filter");
 
   LcmNode node;
   std::vector<bot_core::planar_lidar_t> free;

@@ -20,47 +20,10 @@
 #include "foothold/common/image_codec.hpp"
 #include "foothold/common/lcm_node.hpp"
 #include "foothold/common/time.hpp"
-
-extern char** environ;
+#include "process.hpp"
 
 namespace foothold {
 namespace {
-
-std::string bin_dir() {
-  const char* env = std::getenv("FOOTHOLD_BIN");
-  return env ? env : FOOTHOLD_BINARY_DIR "/bin";
-}
-
-class Service {
- public:
-  Service(const std::string& config_path, const std::string& log_path) : log_path_(log_path) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 2, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::string exe = bin_dir() + "/stereo-filter";
-    std::string flag = "--config", config = config_path;
-    std::vector<char*> argv = {exe.data(), flag.data(), config.data(), nullptr};
-    if (posix_spawn(&pid_, exe.c_str(), &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~Service() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  bool running() const { return pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == 0; }
-  std::string log() const {
-    std::ifstream in(log_path_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-
- private:
-  std::string log_path_;
-  pid_t pid_ = -1;
-};
 
 bot_core::images_t camera_message(const cv::Mat& disparity, int64_t utime) {
   bot_core::images_t msg;
@@ -95,8 +58,8 @@ TEST(StereoFilterService, FiltersFramesAndSurvivesBadInput) {
     config << "camera: {width: 240, height: 120, fx_px: 130, fy_px: 130, cx_px: 119.5, cy_px: 59.5, baseline_m: 0.07}\n";
   }
   const std::string log_path = base + ".log";
-  Service service(base + ".yaml", log_path);
-  ASSERT_TRUE(service.running()) << "cannot start " << bin_dir() << "/stereo-filter";
+  testing::LoggedService service({testing::foothold_bin("stereo-filter"), "--config", base + ".yaml"}, log_path);
+  ASSERT_TRUE(service.running()) << "cannot start " << testing::foothold_bin("stereo-filter");
 
   LcmNode node;
   std::vector<bot_core::images_t> filtered;

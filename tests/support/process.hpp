@@ -1,12 +1,15 @@
 // Running real executables from tests: spawn, signal, wait with a timeout.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,11 +22,18 @@ namespace foothold::testing {
 class ChildProcess {
  public:
   ChildProcess() = default;
-  explicit ChildProcess(std::vector<std::string> argv) {
+  /// `stderr_path` non-empty: the child's stderr (its log lines) goes to that file.
+  explicit ChildProcess(std::vector<std::string> argv, const std::string& stderr_path = "") {
     std::vector<char*> raw;
     for (auto& a : argv) raw.push_back(a.data());
     raw.push_back(nullptr);
-    if (posix_spawnp(&pid_, raw[0], nullptr, nullptr, raw.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    if (!stderr_path.empty()) {
+      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    }
+    if (posix_spawnp(&pid_, raw[0], &actions, nullptr, raw.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&actions);
   }
   ChildProcess(ChildProcess&& other) noexcept : pid_(other.pid_) { other.pid_ = -1; }
   ChildProcess& operator=(ChildProcess&& other) noexcept {
@@ -67,6 +77,30 @@ class ChildProcess {
   pid_t pid_ = -1;
   bool exited_ = false;
   int status_ = 0;
+};
+
+/// A service under test: its log lines go to `log_path`; SIGTERM (a clean exit) when the
+/// object goes away.
+class LoggedService {
+ public:
+  LoggedService(std::vector<std::string> argv, std::string log_path)
+      : log_path_(std::move(log_path)), process_(std::move(argv), log_path_) {}
+  ~LoggedService() {
+    process_.signal(SIGTERM);
+    process_.wait(10.0);
+  }
+  bool running() { return process_.running(); }
+  /// Everything the service has logged so far.
+  std::string log() const {
+    std::ifstream in(log_path_);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+ private:
+  std::string log_path_;
+  ChildProcess process_;
 };
 
 /// Path of a foothold executable in the build tree.
