@@ -6,7 +6,7 @@ planning:                      # how regions become a footstep-plan request
   foot_length_m: 0.25          # Atlas sole
   foot_width_m: 0.15
   shrink_for_foot: false       # footstep-planner keeps the whole (rotated) foot inside a region itself
-  edge_margin_m: 0.04          # segmented edges are uncertain (flying points at block edges widen hulls): move every region edge in this far
+  edge_margin_m: 0.0           # footstep-planner moves edges in itself, after cutting out the terrain above (config/footstep_planner.yaml)
   yaw_window_rad: 0.4          # with shrink_for_foot: regions hold the whole foot for yaw within this
   max_slope_deg: 25.0          # steeper regions are left out (atlas-sim falls on them)
   min_region_area_m2: 0.02

@@ -1,5 +1,6 @@
 #include "lcm_stack.hpp"
 
+#include <foothold/atlas_behavior_state_t.hpp>
 #include <foothold/operator_response_t.hpp>
 #include <foothold/segmentation_request_t.hpp>
 
@@ -58,6 +59,13 @@ LcmStack::LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud)
   });
   node_.subscribe<drc::plan_status_t>("PLAN_EXECUTION_STATUS", [this](const drc::plan_status_t& msg, const Received&) {
     plan_status_ = msg;
+  });
+  node_.subscribe<foothold::atlas_behavior_state_t>("ATLAS_BEHAVIOR_STATE", [this](const foothold::atlas_behavior_state_t& msg, const Received&) {
+    if (msg.behavior == foothold::atlas_behavior_state_t::BEHAVIOR_FALLEN) {
+      fallen_ = msg.fall_reason.empty() ? std::string("no reason given") : msg.fall_reason;
+    } else {
+      fallen_.reset();
+    }
   });
   node_.subscribe<foothold::planar_region_list_t>("TERRAIN_REGIONS", [this](const foothold::planar_region_list_t& msg, const Received&) {
     require_size(msg.regions.size(), static_cast<std::size_t>(std::max(0, msg.n_regions)), "regions");

@@ -28,6 +28,7 @@ class LcmStack : public Stack {
   void commit_plan(const drc::footstep_plan_t& plan) override;
   std::optional<StanceEvent> latest_stance_event() const override { return stance_event_; }
   std::optional<drc::plan_status_t> plan_status() const override { return plan_status_; }
+  std::optional<std::string> fallen() const override { return fallen_; }
   void publish_latency(const foothold::replan_latency_t& record) override;
 
   /// Re-sends the prompt still waiting for an answer (so a panel started late sees it).
@@ -39,6 +40,7 @@ class LcmStack : public Stack {
   bool fresh_cloud_;
   std::optional<StanceEvent> stance_event_;
   std::optional<drc::plan_status_t> plan_status_;
+  std::optional<std::string> fallen_;
   std::optional<foothold::operator_prompt_t> pending_prompt_;
   std::map<int64_t, bool> answers_;
   std::map<int64_t, foothold::planar_region_list_t> regions_;

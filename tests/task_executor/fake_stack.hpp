@@ -45,8 +45,10 @@ class FakeStack : public Stack {
   void commit_plan(const drc::footstep_plan_t& plan) override { committed.push_back(plan); }
   std::optional<StanceEvent> latest_stance_event() const override { return event; }
   std::optional<drc::plan_status_t> plan_status() const override { return status; }
+  std::optional<std::string> fallen() const override { return fall; }
   void publish_latency(const foothold::replan_latency_t& record) override { latencies.push_back(record); }
 
+  std::optional<std::string> fall;
   std::vector<std::string> said, prompts;
   std::map<int64_t, bool> answers;
   int64_t segmentation_requests = 0;

@@ -124,5 +124,17 @@ TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   EXPECT_EQ(stack.segmentation_requests, 2);
 }
 
+TEST(ContinuousWalking, AFallEndsTheWalkWithItsReason) {
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.fall = "step 3 (left) has 40 % of the sole on one face < 90 %";
+  const TaskResult result = task.tick(stack);
+  EXPECT_EQ(result.kind, TaskResult::Kind::kFailed);
+  EXPECT_NE(result.message.find("the robot fell: step 3 (left)"), std::string::npos) << result.message;
+}
+
 }  // namespace
 }  // namespace foothold::task_executor

@@ -79,14 +79,35 @@ TEST(IrisRegions, UnshrunkRegionsAreThePieceItself) {
   EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(0.99, 0.0, 0.0)));
 }
 
-TEST(IrisRegions, SteepSmallAndNarrowPiecesAreLeftOut) {
+TEST(IrisRegions, SteepPiecesAreLeftOutAndShrunkOnesMustHoldAFoot) {
   PlanningOptions options;
   const auto steep = square_region(0, 0, 0, 1, 1, 0, Eigen::Vector3d(std::sin(0.6), 0, std::cos(0.6)));
   const auto small = square_region(1, 0, 0, 0.1, 0.1, 0);
   const auto narrow = square_region(2, 0, 0, 2.0, 0.12, 0);  // a crack: no foot fits across
   const auto tilted_ok = square_region(3, 0, 0, 1, 1, 0, Eigen::Vector3d(std::sin(0.26), 0, std::cos(0.26)));
-  EXPECT_TRUE(make_iris_regions(list_of({steep, small, narrow}), 0.0, options).empty());
+  EXPECT_TRUE(make_iris_regions(list_of({steep}), 0.0, options).empty());
   EXPECT_EQ(make_iris_regions(list_of({tilted_ok}), 0.0, options).size(), 1u);
+  // Unshrunk, the small and the narrow piece go to the planner as they are (it drops them as
+  // footholds but keeps the ground beneath them clear); shrunk for the foot they vanish.
+  const auto unshrunk = make_iris_regions(list_of({small, narrow}), 0.0, options);
+  ASSERT_EQ(unshrunk.size(), 2u);
+  EXPECT_TRUE(satisfies(unshrunk[0], Eigen::Vector3d(0.05, 0.05, 0.0)));
+  options.shrink_for_foot = true;
+  EXPECT_TRUE(make_iris_regions(list_of({steep, small, narrow}), 0.0, options).empty());
+}
+
+TEST(IrisRegions, TheEdgeMarginLeavesAStairTreadWalkable) {
+  // A 30 cm tread under a 25 cm sole: the 4 cm margin would leave no room at all, so across
+  // the tread it gives way to 2 cm, leaving the foot centre 5 mm either side of the middle.
+  PlanningOptions options;
+  options.edge_margin_m = 0.04;
+  const auto iris = make_iris_regions(list_of({square_region(0, 1.0, -0.6, 1.3, 0.6, 0.15)}), 0.0, options);
+  ASSERT_EQ(iris.size(), 1u);
+  for (double x : {1.021, 1.279}) EXPECT_TRUE(satisfies(iris[0], Eigen::Vector3d(x, 0.0, 0.0))) << x;
+  for (double x : {1.019, 1.281}) EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(x, 0.0, 0.0))) << x;
+  // Along the 1.2 m tread the whole margin stays.
+  EXPECT_TRUE(satisfies(iris[0], Eigen::Vector3d(1.15, 0.559, 0.0)));
+  EXPECT_FALSE(satisfies(iris[0], Eigen::Vector3d(1.15, 0.561, 0.0)));
 }
 
 TEST(Planning, StanceSolesBecomeRegionsExactlyUnderTheFeet) {

@@ -38,6 +38,7 @@ TaskResult ContinuousWalkTask::tick(Stack& stack) {
   if (utime_to_s(now - start_utime_) > walking_.timeout_s) {
     return TaskResult::failed("the goal was not reached within " + std::to_string(walking_.timeout_s) + " s");
   }
+  if (const auto why = stack.fallen()) return TaskResult::failed("the robot fell: " + *why);
   if (consecutive_failures_ > walking_.max_consecutive_failures) {
     consecutive_failures_ = 0;
     return TaskResult::failed("standing still: " + std::to_string(walking_.max_consecutive_failures) +

@@ -49,8 +49,22 @@ double polygon_area_xy(const std::vector<Eigen::Vector2d>& poly) {
   return 0.5 * area;
 }
 
-// require_foot_fits: leave out pieces too small or too narrow for a foot (not for the
-// stance soles, which hold the feet by definition).
+// Extent of the polygon along unit direction a.
+double width_along(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& a) {
+  double lo = 1e300, hi = -1e300;
+  for (const auto& p : poly) {
+    lo = std::min(lo, a.dot(p));
+    hi = std::max(hi, a.dot(p));
+  }
+  return hi - lo;
+}
+
+// With shrink_for_foot the rows bound the foot centre, and pieces too small or too narrow
+// for a foot are left out unless require_foot_fits is false (the stance soles hold the feet
+// by definition). Without, the rows are the piece's edges and every piece goes to the
+// planner: it keeps the whole foot inside a region itself, drops the regions too small for
+// a foot, and still treats them as terrain standing on the regions below (a stair tread the
+// foot cannot use must still keep the foot off the ground beneath it).
 void add_region(const std::vector<std::vector<float>>& vertices, const double normal[3], double offset,
                 double heading_rad, const PlanningOptions& options, bool require_foot_fits,
                 std::vector<drc::iris_region_t>* out) {
@@ -66,34 +80,35 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
     std::reverse(poly.begin(), poly.end());
     area = -area;
   }
-  if (require_foot_fits && area < options.min_region_area_m2) return;
+  const bool drop_unfit = options.shrink_for_foot && require_foot_fits;
+  if (drop_unfit && area < options.min_region_area_m2) return;
 
   const double yaw_lo = heading_rad - options.yaw_window_rad;
   const double yaw_hi = heading_rad + options.yaw_window_rad;
   const double half_length = 0.5 * options.foot_length_m;
   const double half_width = 0.5 * options.foot_width_m;
+  // The edge margin gives way where the piece is barely wider than a foot facing the
+  // heading (a 30 cm stair tread under a 25 cm sole): it may not take away more than leaves
+  // the foot centre kPlacement_m of room either side, or stairs would be unwalkable.
+  constexpr double kPlacement_m = 0.005;
 
   std::vector<Eigen::Vector3d> rows;  // (a_x, a_y, b)
   for (std::size_t i = 0; i < poly.size(); ++i) {
     const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
     if (edge.norm() < 1e-6) continue;
     const Eigen::Vector2d a = Eigen::Vector2d(edge.y(), -edge.x()).normalized();  // outward (CCW)
-    const double shrink = max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width);
-    rows.emplace_back(a.x(), a.y(), a.dot(poly[i]) - options.edge_margin_m - shrink);
+    const double spare = 0.5 * width_along(poly, a) - foot_support(a, heading_rad, half_length, half_width) - kPlacement_m;
+    const double margin = std::clamp(spare, 0.0, options.edge_margin_m);
+    const double shrink = options.shrink_for_foot ? max_foot_support(a, yaw_lo, yaw_hi, half_length, half_width) : 0.0;
+    rows.emplace_back(a.x(), a.y(), a.dot(poly[i]) - margin - shrink);
   }
-  // The shrunk region must still hold a foot centre: test the vertex centroid.
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (const auto& p : poly) centroid += p;
   centroid /= static_cast<double>(poly.size());
-  for (const auto& row : rows) {
-    if (require_foot_fits && row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
-  }
-  if (!options.shrink_for_foot) {
-    // The planner does the containment: send the piece's own edges.
-    for (std::size_t i = 0, r = 0; i < poly.size(); ++i) {
-      const Eigen::Vector2d edge = poly[(i + 1) % poly.size()] - poly[i];
-      if (edge.norm() < 1e-6) continue;
-      rows[r++].z() = Eigen::Vector2d(edge.y(), -edge.x()).normalized().dot(poly[i]) - options.edge_margin_m;
+  if (drop_unfit) {
+    // The shrunk set must still hold a foot centre: the vertex centroid is the test.
+    for (const auto& row : rows) {
+      if (row.x() * centroid.x() + row.y() * centroid.y() > row.z()) return;
     }
   }
 

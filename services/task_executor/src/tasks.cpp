@@ -161,6 +161,7 @@ class WaitExecutionTask : public TimedTask {
     seen_executing_ = false;
   }
   TaskResult tick(Stack& stack) override {
+    if (const auto why = stack.fallen()) return TaskResult::failed("the robot fell: " + *why);
     const auto status = stack.plan_status();
     if (status && status->execution_status == drc::plan_status_t::EXECUTING) seen_executing_ = true;
     if (seen_executing_ && status && status->execution_status != drc::plan_status_t::EXECUTING) {

@@ -49,8 +49,11 @@ struct PlanningOptions {
 /// IRIS regions for the walkable convex pieces (or hulls) of `regions`, as A [x y yaw]^T <= b
 /// on the piece's plane. With shrink_for_foot, a foot centred at (x, y) with that yaw lies
 /// wholly inside the piece (projected on xy) for yaw within yaw_window_rad of heading_rad;
-/// without, the rows are the piece's own edges (no yaw term). Pieces too steep, too small
-/// or too narrow for the foot are left out either way.
+/// without, the rows are the piece's own edges (no yaw term). Every edge first moves in by
+/// edge_margin_m, less where the piece is barely wider than a foot. Pieces too steep are
+/// left out; with shrink_for_foot so are those too small or too narrow for the foot, while
+/// without it they go to the planner, which drops them as footholds but keeps them as
+/// terrain standing on the regions below.
 std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
                                                   double heading_rad, const PlanningOptions& options);
 

@@ -71,6 +71,8 @@ class Stack {
   virtual std::optional<StanceEvent> latest_stance_event() const = 0;
   /// The latest PLAN_EXECUTION_STATUS.
   virtual std::optional<drc::plan_status_t> plan_status() const = 0;
+  /// Why the robot is down (ATLAS_BEHAVIOR_STATE says fallen), nothing while it stands or walks.
+  virtual std::optional<std::string> fallen() const = 0;
 
   /// REPLAN_LATENCY.
   virtual void publish_latency(const foothold::replan_latency_t& record) = 0;
