@@ -23,4 +23,9 @@ yaw_sector_rad: 0.39269908169872414 # width of one piecewise-linear sin/cos sect
 timeout_s: 0.3                 # deadline per request
 relative_gap: 0.001            # optimality gap at which a plan counts as optimal
 goal_tolerance_m: 0.1          # a goal on a region counts as reached within this (stance centre)
-obstacle_margin_m: 0.06        # keep feet on a lower region this far from terrain standing on it
+# The service plans on segmented regions, whose edges are uncertain by a centimetre or two:
+# cut out the terrain standing on a region with a small margin, then move every edge in by
+# edge_margin_m (less on pieces barely longer than a foot, such as stair treads). One-shot
+# runs take polygons as exact (edge 0, obstacle 0.06) unless given this file.
+obstacle_margin_m: 0.02        # keep feet on a lower region this far from terrain standing on it
+edge_margin_m: 0.04            # then move every region edge in this far

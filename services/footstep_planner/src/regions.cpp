@@ -2,6 +2,7 @@
 #include "foothold/footstep_planner/planner.hpp"
 #include "internal.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -121,6 +122,36 @@ std::vector<Eigen::Vector2d> edge_normals(const std::vector<Eigen::Vector2d>& po
   return normals;
 }
 
+// The edges of `piece` that lie on the region's own boundary `outline` move in by
+// params.edge_margin_m: segmented boundaries are uncertain by a centimetre or two. Edges cut
+// by the terrain above already keep obstacle_margin_m and stay. The margin gives way where
+// the piece is barely longer than a foot across that edge (a 30 cm stair tread under a
+// 25 cm sole): it never takes more than leaves kPlacement_m of room for the foot centre.
+std::vector<Eigen::Vector2d> with_edge_margin(const std::vector<Eigen::Vector2d>& piece,
+                                              const std::vector<Eigen::Vector2d>& outline, const PlannerParams& params) {
+  if (params.edge_margin_m <= 0.0) return piece;
+  constexpr double kPlacement_m = 0.005;
+  std::vector<double> offsets, outline_offsets;
+  const std::vector<Eigen::Vector2d> normals = edge_normals(piece, &offsets);
+  const std::vector<Eigen::Vector2d> outline_normals = edge_normals(outline, &outline_offsets);
+  std::vector<Eigen::Vector2d> out = piece;
+  for (size_t e = 0; e < normals.size() && out.size() >= 3; ++e) {
+    bool on_outline = false;
+    for (size_t k = 0; k < outline_normals.size() && !on_outline; ++k)
+      on_outline = normals[e].dot(outline_normals[k]) > 1.0 - 1e-9 && std::abs(offsets[e] - outline_offsets[k]) < 1e-6;
+    if (!on_outline) continue;
+    double lo = 1e300, hi = -1e300;
+    for (const auto& v : piece) {
+      lo = std::min(lo, normals[e].dot(v));
+      hi = std::max(hi, normals[e].dot(v));
+    }
+    const double spare = 0.5 * (hi - lo) - 0.5 * params.foot_length_m - kPlacement_m;
+    const double margin = std::clamp(spare, 0.0, params.edge_margin_m);
+    if (margin > 0.0) out = clip(out, normals[e], offsets[e] - margin);
+  }
+  return out;
+}
+
 // Convex pieces of P \ (Q grown by margin_m): piece i lies outside Q's edge i (moved out by
 // the margin) and inside its edges 0..i-1.
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
@@ -201,7 +232,9 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       pieces = std::move(next);
     }
     size_t kept = 0;
-    for (const auto& poly : pieces) {
+    for (const auto& piece : pieces) {
+      const std::vector<Eigen::Vector2d> poly = with_edge_margin(piece, base.polygon_xy, params);
+      if (poly.size() < 3) continue;
       Region r;
       r.id = input[i].id;
       r.index = static_cast<int>(i);

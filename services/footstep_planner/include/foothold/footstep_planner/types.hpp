@@ -63,6 +63,10 @@ struct PlannerParams {
   double max_step_down_m = 0.25;
   int max_steps = 10;
   int min_steps = 1;
+  /// Plans allowed more steps than this are built from receding-horizon windows of at
+  /// most this many steps along a region corridor (valid, not proven optimal), after one
+  /// window has tried to reach the goal directly.
+  int horizon_steps = 10;
   /// Cost weights on [x y z roll pitch yaw] of each step relative to the previous foot's
   /// nominal placement (roll and pitch follow the terrain and are not costed).
   double relative_weights[6] = {1, 1, 1, 0, 0, 0.05};
@@ -85,6 +89,10 @@ struct PlannerParams {
   /// A lower region is kept this far (xy) from terrain standing on it: segmented polygons lie
   /// a few centimetres inside the true edges, and a foot beside a block must not touch it.
   double obstacle_margin_m = 0.06;
+  /// Every region edge moves in this far once the terrain above is cut out (segmented edges
+  /// are uncertain by a centimetre or two, and atlas-sim falls below 90 % support), less on
+  /// pieces barely longer than the foot. 0 takes the polygons as exact (the IHMC sets).
+  double edge_margin_m = 0.0;
   /// Relative optimality gap at which the search stops and calls the plan optimal.
   double relative_gap = 1e-3;
 };
@@ -114,6 +122,7 @@ struct Plan {
   std::string message;             ///< why, for infeasible / timeout / ignored input
   long nodes = 0;                  ///< branch-and-bound nodes solved
   long qp_iterations = 0;          ///< interior-point iterations over all nodes
+  long qp_failures = 0;            ///< node QPs that did not converge (their dual bound was kept)
 };
 
 }  // namespace foothold::footstep_planner
