@@ -1,7 +1,7 @@
 // run-report: the report of one demo run, from its LCM log.
 //   run-report --log run.lcmlog --terrain COURSE.yaml --output-dir D [--mode lidar|stereo]
-// Writes D/report.json, D/report.png and D/console.log (every command's output), prints a
-// summary; exits 0 when the robot reached
+// Writes D/report.json, D/report.png, D/console.log (every command's output) and
+// D/timeline.txt (snapshots, committed plans, touchdowns, falls in order), prints a summary; exits 0 when the robot reached
 // the goal without falling, 1 when it did not, 2 on bad arguments or an unreadable log.
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -90,6 +90,10 @@ int main(int argc, char** argv) {
     report["undecodable_events"] = s.undecodable;
     std::ofstream(out_dir + "/report.json") << report.dump(2) << "\n";
     std::ofstream(out_dir + "/console.log") << s.console;
+    {
+      std::ofstream timeline(out_dir + "/timeline.txt");
+      for (const auto& line : s.timeline) timeline << line << '\n';
+    }
 
     foothold::terrain::World world(course);
     foothold::terrain::TopView view = foothold::terrain::render_top_view(world, 120.0);

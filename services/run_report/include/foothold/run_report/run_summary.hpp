@@ -48,6 +48,9 @@ struct RunSummary {
   std::vector<std::vector<Eigen::Vector3d>> last_regions;  // hulls of the last snapshots
   // Every command's output as procman forwarded it (PMD_PRINTF), in order.
   std::string console;
+  // One line per snapshot, committed plan, touchdown and fall, in log order: what an
+  // engineer reads first when a walk goes wrong ("t=12.3 s plan: L (1.02 0.13 0.15) ...").
+  std::vector<std::string> timeline;
   // Bookkeeping
   std::size_t events = 0;
   std::size_t undecodable = 0;
