@@ -1,0 +1,1 @@
+foothold_add_gtest(test_log_cut SOURCES test_log_cut.cpp LIBS foothold_replay)
