@@ -4,7 +4,10 @@
 fusion:
   voxel_size_m: 0.02
   volume_size_m: [4.0, 4.0, 2.0]   # rounded up to whole 8-voxel blocks: 4.00 x 4.00 x 2.08 m
-  truncation_m: 0.08               # a few sigma of stereo depth noise at 2-3 m
+  truncation_min_m: 0.04           # band per measurement: truncation_sigmas x stereo depth noise
+  truncation_max_m: 0.16           #   z^2 disparity_sigma_px / (fx baseline), clamped to [min, max]
+  truncation_sigmas: 3
+  disparity_sigma_px: 0.2          # MultiSense SGM sub-pixel noise, 0.1-0.3 px
   max_weight: 64                   # running-average cap (frames)
   min_weight: 2                    # raycast and cloud need this many observations
   min_depth_m: 0.3
@@ -14,6 +17,7 @@ fusion:
   recenter_distance_m: 0.5         # the volume moves once its wanted centre is this far off
   block_sample_stride_px: 4        # block culling samples one pixel in 4 x 4
   raycast_stride_px: 2             # one ray per 2 x 2 pixels, the rest interpolated
+  raycast_coarse_first: true       # first 4 x 4; the 2 x 2 rays only where those disagree
   threads: 2
 
 reset_jump_m: 0.5                  # camera jumps larger than this restart the volume
@@ -23,9 +27,9 @@ service:
   cloud: volume                    # STEREO_FUSED_CLOUD: volume (all fused surface) | view (raycast)
   max_pose_gap_s: 0.1              # POSE_BODY must be this close to the image time
 
-octomap:
-  resolution_m: 0.05
-  max_range_m: 10.0
+octomap:                           # coarse occupancy (swing paths, occlusion); surfaces come from the TSDF
+  resolution_m: 0.10               # a quarter of a cinder block; 5 cm costs ~8x more per sweep
+  max_range_m: 8.0                 # rays are cleared up to this; the next steps lie within 4 m
 
 # Used only when config/multisense_sim.yaml is absent (otherwise its camera and head keys win).
 camera:

@@ -34,3 +34,12 @@ target_link_libraries(fusion PRIVATE foothold_fusion_service foothold_common_pcl
 
 add_executable(fusion-bench bench.cpp)
 target_link_libraries(fusion-bench PRIVATE foothold_fusion_synthetic foothold_fusion_octomap foothold_common)
+# Open3D (Debian libopen3d-dev, config Open3DConfig.cmake, target Open3D::Open3D) is only the
+# benchmark's reference: without it fusion-bench skips that comparison.
+find_package(Open3D QUIET CONFIG)
+if(Open3D_FOUND)
+  target_sources(fusion-bench PRIVATE bench_open3d.cpp)
+  target_link_libraries(fusion-bench PRIVATE Open3D::Open3D)
+  target_compile_definitions(fusion-bench PRIVATE FOOTHOLD_HAVE_OPEN3D=1)
+  message(STATUS "fusion-bench: comparing against Open3D ${Open3D_VERSION}")
+endif()

@@ -28,6 +28,9 @@
 #include "foothold/fusion/options_config.hpp"
 #include "foothold/fusion/stereo_fusion.hpp"
 #include "foothold/fusion/synthetic_scene.hpp"
+#ifdef FOOTHOLD_HAVE_OPEN3D
+#include "bench_open3d.hpp"
+#endif
 
 namespace ff = foothold::fusion;
 
@@ -87,6 +90,11 @@ Walk file_walk(const std::string& frames_path, int count) {
   return walk;
 }
 
+// Surfaces this close to the volume's faces are left out of the quality figures: their
+// truncation band is partly outside.
+constexpr double kVolumeMarginM = 0.08;
+
+
 double process_cpu_ms() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -96,6 +104,7 @@ double process_cpu_ms() {
 struct Run {
   double cpu_ms = 0.0;  // CPU time of all threads per frame: unaffected by other processes
   double integrate_ms = 0.0, raycast_ms = 0.0, max_total_ms = 0.0, blocks = 0.0;
+  std::vector<double> frame_integrate_ms, frame_raycast_ms, frame_cpu_ms;
   int frames = 0;
   double extract_ms = 0.0;  // the whole volume's surface cloud (STEREO_FUSED_CLOUD), once
   std::size_t surface_points = 0;
@@ -110,10 +119,13 @@ Run run(const Walk& walk, const ff::FusionOptions& options) {
     const double cpu_before = process_cpu_ms();
     const ff::FrameOutcome outcome = fusion.process_disparity(walk.disparity16[k], walk.X_WC[k], "frame " + std::to_string(k));
     if (!outcome.fused) continue;
-    result.cpu_ms += process_cpu_ms() - cpu_before;
+    result.frame_cpu_ms.push_back(process_cpu_ms() - cpu_before);
+    result.cpu_ms += result.frame_cpu_ms.back();
     ++result.frames;
     result.integrate_ms += outcome.integrate.ms;
     result.raycast_ms += outcome.raycast.ms;
+    result.frame_integrate_ms.push_back(outcome.integrate.ms);
+    result.frame_raycast_ms.push_back(outcome.raycast.ms);
     result.blocks += outcome.integrate.blocks_integrated;
     result.max_total_ms = std::max(result.max_total_ms, outcome.integrate.ms + outcome.raycast.ms);
   }
@@ -133,6 +145,39 @@ Run run(const Walk& walk, const ff::FusionOptions& options) {
   result.volume_hi = fusion.fusion().volume().max_corner_W();
   return result;
 }
+
+#ifdef FOOTHOLD_HAVE_OPEN3D
+void compare_open3d(const Walk& walk, const ff::FusionOptions& options, const Run& ours) {
+  std::vector<cv::Mat> depth(walk.disparity16.size());
+  for (std::size_t k = 0; k < depth.size(); ++k)
+    ff::disparity_to_depth(walk.disparity16[k], walk.camera, options.min_depth_m, options.max_depth_m, &depth[k]);
+  // Open3D's band is fixed: the 8 cm our adaptive band has at 2.3 m.
+  const double truncation_m = 0.08;
+  const ff::Open3dRun o3d = ff::run_open3d_scalable_tsdf(depth, walk.X_WC, walk.camera, options.voxel_size_m, truncation_m);
+  std::printf("open3d ScalableTSDFVolume (0.16, %.3f m voxels, truncation %.3f m, 16^3 units, OpenMP) on the same "
+              "depth frames and poses.\nPer frame, ms: ours = integrate + raycast, open3d = integrate only (it has no "
+              "raycast); wall clock, and CPU time of all threads\n",
+              options.voxel_size_m, truncation_m);
+  std::printf("%6s %10s %10s %12s %12s %12s %12s\n", "frame", "ours_wall", "ours_cpu", "open3d_wall", "open3d_cpu",
+              "ratio_wall", "ratio_cpu");
+  double o3d_wall = 0.0, o3d_cpu = 0.0, ours_wall = 0.0, ours_cpu = 0.0;
+  const std::size_t n = std::min(o3d.integrate_ms.size(), ours.frame_cpu_ms.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const double wall = ours.frame_integrate_ms[k] + ours.frame_raycast_ms[k];
+    std::printf("%6zu %10.2f %10.2f %12.2f %12.2f %12.2f %12.2f\n", k, wall, ours.frame_cpu_ms[k], o3d.integrate_ms[k],
+                o3d.integrate_cpu_ms[k], o3d.integrate_ms[k] / wall, o3d.integrate_cpu_ms[k] / ours.frame_cpu_ms[k]);
+    o3d_wall += o3d.integrate_ms[k], o3d_cpu += o3d.integrate_cpu_ms[k];
+    ours_wall += wall, ours_cpu += ours.frame_cpu_ms[k];
+  }
+  const double frames = static_cast<double>(n);
+  std::printf("mean ms per frame: ours wall %.2f cpu %.2f, open3d wall %.2f cpu %.2f; open3d / ours: wall %.2f, "
+              "cpu %.2f\n",
+              ours_wall / frames, ours_cpu / frames, o3d_wall / frames, o3d_cpu / frames, o3d_wall / ours_wall,
+              o3d_cpu / ours_cpu);
+  std::printf("open3d ExtractPointCloud: %zu points in %.1f ms (ours, whole volume: %zu points in %.1f ms)\n",
+              o3d.points, o3d.extract_ms, ours.surface_points, ours.extract_ms);
+}
+#endif
 
 // |estimate - truth| coloured from 0 (blue) to 5 cm and beyond (red); grey where no depth.
 cv::Mat error_image(const cv::Mat& estimate_m, const cv::Mat& truth_m, const cv::Mat& mask) {
@@ -160,23 +205,13 @@ void print_quality(const Walk& walk, const ff::FusionOptions& options, const Run
   cv::Mat raw;
   ff::disparity_to_depth(walk.disparity16.back(), walk.camera, options.min_depth_m, options.max_depth_m, &raw);
   // Compare where the truth lies inside the volume (what fusion can know about).
-  const Eigen::Isometry3d& X_WC = walk.X_WC.back();
-  cv::Mat inside(raw.size(), CV_8UC1, cv::Scalar(0));
-  for (int v = 0; v < raw.rows; ++v)
-    for (int u = 0; u < raw.cols; ++u) {
-      const double z = walk.last_truth_m.at<float>(v, u);
-      if (z <= 0.0 || z > options.max_depth_m) continue;
-      const Eigen::Vector3d p = X_WC * Eigen::Vector3d((u - walk.camera.cx) / walk.camera.fx * z,
-                                                       (v - walk.camera.cy) / walk.camera.fy * z, z);
-      inside.at<uint8_t>(v, u) = ((p.array() > fused.volume_lo.array() + options.truncation_m).all() &&
-                                  (p.array() < fused.volume_hi.array() - options.truncation_m).all());
-    }
-  const cv::Mat edge = ff::depth_edge_band(walk.last_truth_m, 2, 0.05);
-  const cv::Mat surface = inside & (edge == 0);
-  const ff::DepthErrors raw_s = ff::depth_errors(raw, walk.last_truth_m, surface, 0.05);
-  const ff::DepthErrors fused_s = ff::depth_errors(fused.fused_m, walk.last_truth_m, surface, 0.05);
-  const ff::EdgeErrors raw_e = ff::edge_errors(raw, walk.last_truth_m, inside, walk.camera.fx, 3, 0.05);
-  const ff::EdgeErrors fused_e = ff::edge_errors(fused.fused_m, walk.last_truth_m, inside, walk.camera.fx, 3, 0.05);
+  const ff::FusionQuality q = ff::compare_with_truth(raw, fused.fused_m, walk.last_truth_m, walk.camera,
+                                                     walk.X_WC.back(), fused.volume_lo, fused.volume_hi,
+                                                     kVolumeMarginM, options.max_depth_m);
+  const ff::DepthErrors &raw_s = q.raw_surface, &fused_s = q.fused_surface;
+  const ff::EdgeErrors &raw_e = q.raw_edges, &fused_e = q.fused_edges;
+  const cv::Mat& surface = q.surface;
+  const cv::Mat& inside = q.compared;
   std::printf("quality after %d frames, last view, pixels whose true point is inside the volume:\n", fused.frames);
   std::printf("  surfaces (> 2 px from a depth edge): raw rms %.4f m (%d px), fused rms %.4f m (%d px), raw/fused %.2f\n",
               raw_s.rms_m, raw_s.pixels, fused_s.rms_m, fused_s.pixels, raw_s.rms_m / fused_s.rms_m);
@@ -217,8 +252,8 @@ int main(int argc, char** argv) {
     const Eigen::Vector3d extent = probe.fusion().volume().max_corner_W() - probe.fusion().volume().min_corner_W();
     std::printf("fusion-bench: %zu frames %dx%d (%s)\n", walk.X_WC.size(), walk.camera.width, walk.camera.height,
                 walk.description.c_str());
-    std::printf("voxel %.3f m, volume %.2f x %.2f x %.2f m, truncation %.3f m, %d threads\n", options.voxel_size_m,
-                extent.x(), extent.y(), extent.z(), options.truncation_m, options.threads);
+    std::printf("voxel %.3f m, volume %.2f x %.2f x %.2f m, truncation %.3f-%.3f m, %d threads\n", options.voxel_size_m,
+                extent.x(), extent.y(), extent.z(), options.truncation_min_m, options.truncation_max_m, options.threads);
     std::printf("wall-clock ms per frame (integrate, raycast, their sum, worst frame); cpu_ms: CPU time of all threads\n");
     std::printf("%-18s %12s %12s %12s %12s %10s %14s\n", "raycast_stride_px", "integrate_ms", "raycast_ms", "total_ms",
                 "max_total_ms", "cpu_ms", "blocks/frame");
@@ -234,24 +269,32 @@ int main(int argc, char** argv) {
     }
     std::printf("volume surface cloud: %zu points extracted in %.2f ms\n", first.surface_points, first.extract_ms);
     print_quality(walk, options, first, args.get("--error-png"));
+#ifdef FOOTHOLD_HAVE_OPEN3D
+    compare_open3d(walk, options, first);
+#else
+    std::printf("open3d: not built (CMake found no Open3D; apt-get install libopen3d-dev)\n");
+#endif
 
     // OctoMap insert time per LIDAR sweep: half a spindle revolution at 5 rpm (6 s of 40 Hz
-    // lines, 1081 beams) over the block field, from the head 1.6 m up.
+    // lines, 1081 beams) over the block field, from the head 1.6 m up; the configured leaf
+    // size and range, then 5 cm and 10 m for reference.
     const ff::FusionConfig config = ff::load_fusion_config(args.get("--config"));
-    ff::LidarOctomap octomap(config.octomap_resolution_m, config.octomap_max_range_m);
     const ff::SyntheticScene scene = ff::block_field_scene();
-    double insert_ms = 0.0;
-    std::size_t points = 0;
-    constexpr int kSweeps = 3;
-    for (int sweep = 0; sweep < kSweeps; ++sweep) {
-      const Eigen::Vector3d origin_W(0.2 * sweep, 0.0, 1.6);
-      const std::vector<Eigen::Vector3f> cloud = ff::lidar_sweep(scene, origin_W, 240, 1081, 30.0);
-      points = cloud.size();
-      insert_ms += octomap.insert_sweep(cloud, origin_W);
+    for (const auto& [resolution_m, range_m] :
+         {std::pair{config.octomap_resolution_m, config.octomap_max_range_m}, std::pair{0.05, 10.0}}) {
+      ff::LidarOctomap octomap(resolution_m, range_m);
+      double insert_ms = 0.0;
+      std::size_t points = 0;
+      constexpr int kSweeps = 3;
+      for (int sweep = 0; sweep < kSweeps; ++sweep) {
+        const Eigen::Vector3d origin_W(0.2 * sweep, 0.0, 1.6);
+        const std::vector<Eigen::Vector3f> cloud = ff::lidar_sweep(scene, origin_W, 240, 1081, 30.0);
+        points = cloud.size();
+        insert_ms += octomap.insert_sweep(cloud, origin_W);
+      }
+      std::printf("octomap: %zu-point sweeps, resolution %.3f m, max range %.1f m: insert %.1f ms per sweep (%zu leaves)\n",
+                  points, resolution_m, range_m, insert_ms / kSweeps, octomap.leaf_count());
     }
-    std::printf("octomap: %zu-point sweeps, resolution %.3f m, max range %.1f m: insert %.1f ms per sweep (%zu leaves)\n",
-                points, config.octomap_resolution_m, config.octomap_max_range_m, insert_ms / kSweeps,
-                octomap.leaf_count());
   } catch (const std::exception& e) {
     foothold::log::error(e.what());
     return 1;

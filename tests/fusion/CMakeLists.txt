@@ -5,3 +5,10 @@ foothold_add_gtest(test_fusion_service SOURCES test_fusion_service.cpp
   LIBS foothold_fusion_service foothold_fusion_synthetic NETNS TIMEOUT 60)
 foothold_add_gtest(test_fusion_octomap SOURCES test_lidar_octomap.cpp
   LIBS foothold_fusion_octomap foothold_fusion_synthetic TIMEOUT 60)
+# The simulator and stereo-filter libraries are other services' folders: this test is built
+# only when they are part of the build (FOOTHOLD_ONLY including multisense_sim and stereo_filter).
+if(TARGET foothold_multisense_sim AND TARGET foothold_stereo_filter)
+  foothold_add_gtest(test_fusion_sim_walk SOURCES test_fusion_sim_walk.cpp
+    LIBS foothold_fusion foothold_fusion_synthetic foothold_multisense_sim foothold_stereo_filter foothold_common
+    TIMEOUT 60)
+endif()

@@ -157,7 +157,7 @@ TEST(TsdfFusion, RaycastDepthMatchesAnalyticDepthWithinOneVoxel) {
     for (int u = 0; u < camera.width; ++u) {
       const float z = truth.at<float>(v, u);
       if (!smooth.at<uint8_t>(v, u) || z > options.max_depth_m) continue;
-      if (!inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_m)) continue;
+      if (!inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_max_m)) continue;
       ++expected;
       const float r = rendered.at<float>(v, u);
       if (r <= 0.0f) continue;
@@ -208,7 +208,7 @@ TEST(TsdfFusion, MovingVolumeKeepsSurfacesThatStayInside) {
       if (b <= 0.0f || !smooth.at<uint8_t>(v, u)) continue;
       const Eigen::Vector3d p = point_W(camera, X_WC, u, v, b);
       // Kept: the ray's approach to the surface (where the raycast reads the field) stayed in.
-      const double approach = 2.0 * options.truncation_m;
+      const double approach = 2.0 * options.truncation_max_m;
       if (inside(point_W(camera, X_WC, u, v, b - approach), lo, hi, kVoxel) &&
           inside(point_W(camera, X_WC, u, v, b + approach), lo, hi, kVoxel)) {
         ++kept;
@@ -292,9 +292,15 @@ TEST(StereoFusion, PoseJumpResetsTheVolume) {
   const Eigen::Isometry3d X_c = ff::head_camera_pose(0.3, 0.7, 0.0);
   scene.render_depth(camera, X_c, &truth);
   ff::noisy_disparity(truth, camera, 0.0, &rng, &disparity);
+  std::vector<std::string> lines;
+  foothold::log::set_sink([&](foothold::log::Level, const std::string& line) { lines.push_back(line); });
   const ff::FrameOutcome jumped = fusion.process_disparity(disparity, X_c, "c");
+  foothold::log::set_sink({});
   EXPECT_TRUE(jumped.fused);
   EXPECT_TRUE(jumped.volume_reset);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_NE(lines[0].find("c: camera moved 0.7"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("volume reset"), std::string::npos) << lines[0];
 }
 
 TEST(StereoFusion, FusedNoisyWalkBeatsARawFrameAndKeepsEdgesSharp) {
@@ -322,7 +328,7 @@ TEST(StereoFusion, FusedNoisyWalkBeatsARawFrameAndKeepsEdgesSharp) {
     for (int u = 0; u < camera.width; ++u) {
       const float z = truth.at<float>(v, u);
       in_volume.at<uint8_t>(v, u) = z > 0.0f && z <= options.max_depth_m &&
-                                 inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_m);
+                                 inside(point_W(camera, X_WC, u, v, z), lo, hi, options.truncation_max_m);
     }
   const cv::Mat surfaces = in_volume & (ff::depth_edge_band(truth, 2, 0.05) == 0);
   const ff::DepthErrors raw_errors = ff::depth_errors(raw, truth, surfaces, 0.05);
@@ -339,4 +345,51 @@ TEST(StereoFusion, FusedNoisyWalkBeatsARawFrameAndKeepsEdgesSharp) {
   RecordProperty("raw_rms_m", std::to_string(raw_errors.rms_m));
   RecordProperty("fused_rms_m", std::to_string(fused_errors.rms_m));
   RecordProperty("edge_width_m", std::to_string(edges.mean_width_m));
+}
+
+TEST(TsdfFusion, TruncationFollowsTheStereoNoiseWithinItsBounds) {
+  const ff::PinholeCamera camera;
+  const ff::FusionOptions options;
+  // 3 sigma of z^2 * 0.2 px / (556 px * 0.07 m), clamped to [4, 16] cm.
+  const double c = 3.0 * 0.2 / (camera.fx * camera.baseline_m);
+  EXPECT_NEAR(ff::truncation_at_m(options, camera, 0.5), 0.04, 1e-6);
+  EXPECT_NEAR(ff::truncation_at_m(options, camera, 2.0), c * 4.0, 1e-6);
+  EXPECT_NEAR(ff::truncation_at_m(options, camera, 3.0), c * 9.0, 1e-6);
+  EXPECT_NEAR(ff::truncation_at_m(options, camera, 5.0), 0.16, 1e-6);
+}
+
+TEST(TsdfFusion, CoarseFirstRaycastIsAsAccurateAsTracingEveryStridePixel) {
+  const ff::PinholeCamera camera;
+  ff::FusionOptions options;
+  ff::TsdfFusion fusion(camera, options);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  std::mt19937 rng(3);
+  cv::Mat truth, disparity, depth;
+  Eigen::Isometry3d X_WC;
+  for (int k = 0; k < 4; ++k) {
+    X_WC = ff::head_camera_pose(0.05 * k, 0.0, 0.05 * k);
+    scene.render_depth(camera, X_WC, &truth);
+    ff::noisy_disparity(truth, camera, 0.2, &rng, &disparity);
+    ff::disparity_to_depth(disparity, camera, options.min_depth_m, options.max_depth_m, &depth);
+    fusion.integrate(depth, X_WC);
+  }
+  cv::Mat coarse_first, every_ray;
+  fusion.raycast(X_WC, &coarse_first, &depth);
+  options.raycast_coarse_first = false;
+  ff::TsdfFusion reference(camera, options);
+  reference.integrate(depth, X_WC);  // places the volume where `fusion` has it
+  reference.volume() = fusion.volume();
+  reference.raycast(X_WC, &every_ray, &depth);
+
+  // Against the truth the interpolated cells are as good as traced ones: on one surface a
+  // 4-pixel cell spans under two voxels, and where its corners disagree it is traced.
+  const cv::Mat surfaces = ff::depth_edge_band(truth, 2, 0.05) == 0;
+  const ff::DepthErrors coarse_errors = ff::depth_errors(coarse_first, truth, surfaces, 0.05);
+  const ff::DepthErrors every_errors = ff::depth_errors(every_ray, truth, surfaces, 0.05);
+  ASSERT_GT(every_errors.pixels, 100000);
+  EXPECT_GT(coarse_errors.pixels, 0.999 * every_errors.pixels);
+  EXPECT_LT(coarse_errors.rms_m, 1.05 * every_errors.rms_m);
+  EXPECT_LT(coarse_errors.outlier_fraction, every_errors.outlier_fraction + 1e-3);
+  std::printf("coarse-first rms %.4f m (%d px), every ray %.4f m (%d px)\n", coarse_errors.rms_m, coarse_errors.pixels,
+              every_errors.rms_m, every_errors.pixels);
 }

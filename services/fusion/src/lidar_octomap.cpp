@@ -24,7 +24,12 @@ double LidarOctomap::insert_sweep(const std::vector<Eigen::Vector3f>& points_W, 
   for (const Eigen::Vector3f& p : points_W) cloud.push_back(p.x(), p.y(), p.z());
   const octomap::point3d origin(static_cast<float>(sensor_origin_W.x()), static_cast<float>(sensor_origin_W.y()),
                                 static_cast<float>(sensor_origin_W.z()));
-  tree_->insertPointCloud(cloud, origin, max_range_m_, /*lazy_eval=*/false, /*discretize=*/true);
+  // Discretised: rays to endpoints in one leaf are cast once. Lazy: inner nodes are updated
+  // and pruned once per sweep instead of once per leaf update, about a third faster
+  // (fusion-bench; the tree is the same).
+  tree_->insertPointCloud(cloud, origin, max_range_m_, /*lazy_eval=*/true, /*discretize=*/true);
+  tree_->updateInnerOccupancy();
+  tree_->prune();
   return stopwatch.elapsed_ms();
 }
 

@@ -64,7 +64,10 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
       o.volume_size_m[a] = size[a];
     }
   }
-  o.truncation_m = number(c, "fusion.truncation_m", o.truncation_m, o.voxel_size_m, 1.0);
+  o.truncation_min_m = number(c, "fusion.truncation_min_m", o.truncation_min_m, o.voxel_size_m, 1.0);
+  o.truncation_max_m = number(c, "fusion.truncation_max_m", o.truncation_max_m, o.truncation_min_m, 1.0);
+  o.truncation_sigmas = number(c, "fusion.truncation_sigmas", o.truncation_sigmas, 0.0, 100.0);
+  o.disparity_sigma_px = number(c, "fusion.disparity_sigma_px", o.disparity_sigma_px, 0.0, 10.0);
   o.max_weight = static_cast<float>(number(c, "fusion.max_weight", o.max_weight, 1.0, 1e6));
   o.min_weight = static_cast<float>(number(c, "fusion.min_weight", o.min_weight, 0.0, o.max_weight));
   o.min_depth_m = number(c, "fusion.min_depth_m", o.min_depth_m, 0.01, 100.0);
@@ -74,6 +77,7 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
   o.recenter_distance_m = number(c, "fusion.recenter_distance_m", o.recenter_distance_m, 1e-3, 50.0);
   o.block_sample_stride_px = static_cast<int>(number(c, "fusion.block_sample_stride_px", o.block_sample_stride_px, 1, 64));
   o.raycast_stride_px = static_cast<int>(number(c, "fusion.raycast_stride_px", o.raycast_stride_px, 1, 8));
+  o.raycast_coarse_first = c.get<bool>("fusion.raycast_coarse_first", o.raycast_coarse_first);
   o.threads = static_cast<int>(number(c, "fusion.threads", o.threads, 0, 256));
   config.reset_jump_m = number(c, "reset_jump_m", config.reset_jump_m, 1e-3, 1e3);
 

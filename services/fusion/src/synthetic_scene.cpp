@@ -192,4 +192,27 @@ EdgeErrors edge_errors(const cv::Mat& estimate_m, const cv::Mat& truth_m, const 
   return errors;
 }
 
+FusionQuality compare_with_truth(const cv::Mat& raw_m, const cv::Mat& fused_m, const cv::Mat& truth_m,
+                                 const PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
+                                 const Eigen::Vector3d& lo_W, const Eigen::Vector3d& hi_W, double margin_m,
+                                 double max_depth_m) {
+  FusionQuality q;
+  q.compared = cv::Mat(truth_m.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = 0; v < truth_m.rows; ++v)
+    for (int u = 0; u < truth_m.cols; ++u) {
+      const double z = truth_m.at<float>(v, u);
+      if (z <= 0.0 || z > max_depth_m) continue;
+      const Eigen::Vector3d p_W =
+          X_WC * Eigen::Vector3d((u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z);
+      q.compared.at<uint8_t>(v, u) =
+          (p_W.array() > lo_W.array() + margin_m).all() && (p_W.array() < hi_W.array() - margin_m).all();
+    }
+  q.surface = q.compared & (depth_edge_band(truth_m, 2, 0.05) == 0);
+  q.raw_surface = depth_errors(raw_m, truth_m, q.surface, 0.05);
+  q.fused_surface = depth_errors(fused_m, truth_m, q.surface, 0.05);
+  q.raw_edges = edge_errors(raw_m, truth_m, q.compared, camera.fx, 3, 0.05);
+  q.fused_edges = edge_errors(fused_m, truth_m, q.compared, camera.fx, 3, 0.05);
+  return q;
+}
+
 }  // namespace foothold::fusion

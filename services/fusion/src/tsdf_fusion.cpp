@@ -25,8 +25,12 @@ Eigen::Vector3i blocks_for(const FusionOptions& options) {
 const FusionOptions& checked(const FusionOptions& o) {
   const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
   if (!positive(o.voxel_size_m)) throw std::invalid_argument("fusion: voxel_size_m must be positive");
-  if (!positive(o.truncation_m) || o.truncation_m < o.voxel_size_m)
-    throw std::invalid_argument("fusion: truncation_m must be at least one voxel");
+  if (!positive(o.truncation_min_m) || o.truncation_min_m < o.voxel_size_m ||
+      !(o.truncation_max_m >= o.truncation_min_m) || !std::isfinite(o.truncation_max_m))
+    throw std::invalid_argument("fusion: need one voxel <= truncation_min_m <= truncation_max_m");
+  if (!(o.truncation_sigmas >= 0.0 && o.disparity_sigma_px >= 0.0) || !std::isfinite(o.truncation_sigmas) ||
+      !std::isfinite(o.disparity_sigma_px))
+    throw std::invalid_argument("fusion: truncation_sigmas and disparity_sigma_px must be finite and >= 0");
   if (!(o.max_weight >= 1.0f && o.max_weight <= 65535.0f) || !(o.min_weight >= 0.0f))
     throw std::invalid_argument("fusion: max_weight must be in [1, 65535] and min_weight >= 0");
   if (!positive(o.min_depth_m) || !(o.max_depth_m > o.min_depth_m))
@@ -44,7 +48,21 @@ inline int floor_to_int(float x) {
   return i - (static_cast<float>(i) > x);
 }
 
+// truncation(d) = clamp(c d^2, lo, hi), the band for one measurement at depth d.
+struct TruncationModel {
+  float c, lo, hi;
+  TruncationModel(const FusionOptions& o, const PinholeCamera& camera)
+      : c(static_cast<float>(o.truncation_sigmas * o.disparity_sigma_px / (camera.fx * camera.baseline_m))),
+        lo(static_cast<float>(o.truncation_min_m)),
+        hi(static_cast<float>(o.truncation_max_m)) {}
+  float at(float d) const { return std::min(hi, std::max(lo, c * d * d)); }
+};
+
 }  // namespace
+
+double truncation_at_m(const FusionOptions& options, const PinholeCamera& camera, double depth_m) {
+  return TruncationModel(options, camera).at(static_cast<float>(depth_m));
+}
 
 TsdfFusion::TsdfFusion(const PinholeCamera& camera, const FusionOptions& options)
     : camera_(camera),
@@ -131,7 +149,7 @@ void TsdfFusion::mark_blocks(const cv::Mat& depth_m, const Eigen::Isometry3d& X_
   const Eigen::Matrix3f R_WC = X_WC.linear().cast<float>();
   const Eigen::Vector3f p_WC = X_WC.translation().cast<float>();
   const float inv_block = static_cast<float>(1.0 / volume_.block_size_m());
-  const float trunc = static_cast<float>(options_.truncation_m);
+  const TruncationModel truncation(options_, camera_);
   const float min_depth = static_cast<float>(options_.min_depth_m);
   const float half_block = static_cast<float>(0.5 * volume_.block_size_m());
   const int stride = options_.block_sample_stride_px;
@@ -150,8 +168,9 @@ void TsdfFusion::mark_blocks(const cv::Mat& depth_m, const Eigen::Isometry3d& X_
         const Eigen::Vector3f ray_C(static_cast<float>((u - camera_.cx) / camera_.fx),
                                     static_cast<float>((v - camera_.cy) / camera_.fy), 1.0f);
         const Eigen::Vector3f ray_W = R_WC * ray_C;
-        const float z0 = std::max(min_depth, d - trunc);
-        const float z1 = d + trunc;
+        const float band = truncation.at(d);
+        const float z0 = std::max(min_depth, d - band);
+        const float z1 = d + band;
         // Samples at most half a block apart along the band cannot step over a block.
         const int steps = 1 + static_cast<int>((z1 - z0) * ray_W.norm() / half_block);
         int last_slot = -1;
@@ -179,34 +198,44 @@ void TsdfFusion::integrate_block(int slot, const cv::Mat& depth_m, const Eigen::
   const Eigen::Vector3f step_x = R_CW.col(0) * s, step_y = R_CW.col(1) * s, step_z = R_CW.col(2) * s;
 
   const float fx = static_cast<float>(camera_.fx), fy = static_cast<float>(camera_.fy);
-  const float cx = static_cast<float>(camera_.cx), cy = static_cast<float>(camera_.cy);
-  const float u_max = static_cast<float>(camera_.width) - 0.5f;
-  const float v_max = static_cast<float>(camera_.height) - 0.5f;
+  // +0.5: truncating u + 0.5 rounds to the nearest pixel for every u >= -0.5.
+  const float cx = static_cast<float>(camera_.cx) + 0.5f, cy = static_cast<float>(camera_.cy) + 0.5f;
+  const float width = static_cast<float>(camera_.width), height = static_cast<float>(camera_.height);
   const float min_depth = static_cast<float>(options_.min_depth_m);
-  const float trunc = static_cast<float>(options_.truncation_m);
-  const float inv_trunc = 1.0f / trunc;
+  const TruncationModel truncation(options_, camera_);
+  const float inv_trunc_max = 1.0f / truncation.hi;
   const uint16_t max_weight = static_cast<uint16_t>(options_.max_weight);
   const float* depth = depth_m.ptr<float>(0);
-  const std::size_t row_step = depth_m.step1();
+  const int row_step = static_cast<int>(depth_m.step1());
 
   Voxel* voxels = volume_.block_voxels(slot);
   bool updated = false;
   for (int k = 0; k < kSide; ++k) {
     for (int j = 0; j < kSide; ++j) {
       const Eigen::Vector3f row_C = p0_C + static_cast<float>(j) * step_y + static_cast<float>(k) * step_z;
+      // Projection of the row's 8 voxels first, with no data-dependent branch so that it
+      // vectorises; the depth lookups and updates follow.
+      int pixel[kSide];
+      float z[kSide];
+      for (int i = 0; i < kSide; ++i) {
+        const float xc = row_C.x() + static_cast<float>(i) * step_x.x();
+        const float yc = row_C.y() + static_cast<float>(i) * step_x.y();
+        const float zc = row_C.z() + static_cast<float>(i) * step_x.z();
+        const float inv_z = 1.0f / std::max(zc, min_depth);
+        const float u = fx * xc * inv_z + cx, v = fy * yc * inv_z + cy;
+        const bool in_view = zc >= min_depth && u >= 0.0f && u < width && v >= 0.0f && v < height;
+        pixel[i] = in_view ? static_cast<int>(v) * row_step + static_cast<int>(u) : -1;
+        z[i] = zc;
+      }
       Voxel* row = voxels + kSide * (j + kSide * k);
       for (int i = 0; i < kSide; ++i) {
-        const Eigen::Vector3f p_C = row_C + static_cast<float>(i) * step_x;
-        if (p_C.z() < min_depth) continue;
-        const float inv_z = 1.0f / p_C.z();
-        const float u = fx * p_C.x() * inv_z + cx;
-        const float v = fy * p_C.y() * inv_z + cy;
-        if (!(u >= -0.5f && u < u_max && v >= -0.5f && v < v_max)) continue;
-        const float d = depth[static_cast<std::size_t>(v + 0.5f) * row_step + static_cast<std::size_t>(u + 0.5f)];
+        if (pixel[i] < 0) continue;
+        const float d = depth[pixel[i]];
         if (d <= 0.0f) continue;
-        const float sdf = d - p_C.z();
-        if (sdf < -trunc) continue;  // hidden behind the measured surface: no information
-        const float tsdf = std::min(1.0f, sdf * inv_trunc);
+        const float band = truncation.at(d);
+        const float sdf = d - z[i];
+        if (sdf < -band) continue;  // hidden behind the measured surface: no information
+        const float tsdf = std::min(band, sdf) * inv_trunc_max;
         Voxel& voxel = row[i];
         const float weight = static_cast<float>(voxel.weight);
         voxel.set_tsdf((voxel.tsdf() * weight + tsdf) / (weight + 1.0f));
@@ -268,134 +297,178 @@ void TsdfFusion::compute_ray_ranges(const Eigen::Isometry3d& X_WC) {
   }
 }
 
-bool TsdfFusion::sample_trilinear(const Eigen::Vector3f& p_W, float* tsdf) const {
-  const float inv_s = static_cast<float>(1.0 / volume_.voxel_size_m());
-  const Eigen::Vector3f q = p_W * inv_s - Eigen::Vector3f::Constant(0.5f);
-  int64_t terms[3][2];
+bool TsdfFusion::sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const {
+  int i0[3];
   float frac[3];
   for (int a = 0; a < 3; ++a) {
-    const int g = floor_to_int(q[a]);
-    frac[a] = q[a] - static_cast<float>(g);
-    terms[a][0] = volume_.axis_term(a, g);
-    terms[a][1] = volume_.axis_term(a, g + 1);
-    if (terms[a][0] < 0 || terms[a][1] < 0) return false;
+    const float x = q[a] - 0.5f;  // voxel centres sit at integer + 0.5
+    i0[a] = floor_to_int(x);
+    frac[a] = x - static_cast<float>(i0[a]);
+    if (static_cast<unsigned>(i0[a]) >= static_cast<unsigned>(volume_.axis_voxels(a) - 1)) return false;
   }
+  const int32_t* tx = volume_.axis_table(0) + i0[0];
+  const int32_t* ty = volume_.axis_table(1) + i0[1];
+  const int32_t* tz = volume_.axis_table(2) + i0[2];
+  const Voxel* data = volume_.data();
+  const float wx[2] = {1.0f - frac[0], frac[0]}, wy[2] = {1.0f - frac[1], frac[1]}, wz[2] = {1.0f - frac[2], frac[2]};
   // Unobserved corners (the edge of what the camera saw) are left out and the others
   // renormalised, as long as they carry most of the interpolation weight.
-  const Voxel* data = volume_.data();
   float sum = 0.0f, total = 0.0f;
   for (int c = 0; c < 8; ++c) {
-    const Voxel& v = data[terms[0][c & 1] + terms[1][(c >> 1) & 1] + terms[2][(c >> 2) & 1]];
-    if (v.weight == 0) continue;
-    const float w = ((c & 1) ? frac[0] : 1.0f - frac[0]) * ((c & 2) ? frac[1] : 1.0f - frac[1]) *
-                    ((c & 4) ? frac[2] : 1.0f - frac[2]);
-    sum += w * v.tsdf();
+    const Voxel& v = data[tx[c & 1] + ty[(c >> 1) & 1] + tz[c >> 2]];
+    const float w = v.weight != 0 ? wx[c & 1] * wy[(c >> 1) & 1] * wz[c >> 2] : 0.0f;
+    sum += w * static_cast<float>(v.tsdf_q);
     total += w;
   }
   if (total < 0.5f) return false;
-  *tsdf = sum / total;
+  *tsdf = sum / (total * Voxel::kTsdfScale);
   return true;
 }
 
-float TsdfFusion::refine_crossing(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float ta, float fa,
-                                  float tb, float fb, float voxel_step) const {
+float TsdfFusion::refine_crossing(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float ta, float fa, float tb,
+                                  float fb, float voxel_step) const {
   // The nearest-voxel samples bracket the crossing to within a step; the trilinear field can
   // place it a little outside that bracket, so widen by up to two voxels each way before
   // regula falsi on the trilinear field.
   float trilinear_a = 0.0f, trilinear_b = 0.0f;
-  bool ok_a = sample_trilinear(origin_W + ta * dir_W, &trilinear_a);
+  bool ok_a = sample_trilinear(q0 + ta * dq, &trilinear_a);
   for (int i = 0; i < 2 && ok_a && trilinear_a < 0.0f; ++i) {
     ta -= voxel_step;
-    ok_a = sample_trilinear(origin_W + ta * dir_W, &trilinear_a);
+    ok_a = sample_trilinear(q0 + ta * dq, &trilinear_a);
   }
-  bool ok_b = ok_a && sample_trilinear(origin_W + tb * dir_W, &trilinear_b);
+  bool ok_b = ok_a && sample_trilinear(q0 + tb * dq, &trilinear_b);
   for (int i = 0; i < 2 && ok_b && trilinear_b >= 0.0f; ++i) {
     tb += voxel_step;
-    ok_b = sample_trilinear(origin_W + tb * dir_W, &trilinear_b);
+    ok_b = sample_trilinear(q0 + tb * dq, &trilinear_b);
   }
-  if (ok_a && ok_b && trilinear_a >= 0.0f && trilinear_b < 0.0f) {
-    fa = trilinear_a;
-    fb = trilinear_b;
-    // The TSDF is a projective distance along the optical axis, so f * truncation is a depth
-    // error: stop once it is under 2 % of the truncation (1.6 mm at 8 cm). Grazing views,
-    // where f changes slowly along the ray, need the extra iterations.
-    for (int iteration = 0; iteration < 4; ++iteration) {
-      const float tm = ta + (tb - ta) * fa / (fa - fb);
-      float fm;
-      if (!sample_trilinear(origin_W + tm * dir_W, &fm)) break;
-      if (std::abs(fm) < 0.02f) return tm;
-      if (fm >= 0.0f) {
-        ta = tm, fa = fm;
-      } else {
-        tb = tm, fb = fm;
-      }
+  if (ok_a && ok_b && trilinear_a >= 0.0f && trilinear_b < 0.0f) return regula_falsi(q0, dq, ta, trilinear_a, tb, trilinear_b);
+  return ta + (tb - ta) * fa / (fa - fb);
+}
+
+float TsdfFusion::regula_falsi(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float ta, float fa, float tb,
+                               float fb) const {
+  // f * truncation_max is a projective depth difference: stop once it is under 1 mm.
+  // Grazing views, where f changes slowly along the ray, need the extra iterations.
+  const float tolerance = 1e-3f / static_cast<float>(options_.truncation_max_m);
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    const float tm = ta + (tb - ta) * fa / (fa - fb);
+    float fm;
+    if (!sample_trilinear(q0 + tm * dq, &fm)) break;
+    if (std::abs(fm) < tolerance) return tm;
+    if (fm >= 0.0f) {
+      ta = tm, fa = fm;
+    } else {
+      tb = tm, fb = fm;
     }
   }
   return ta + (tb - ta) * fa / (fa - fb);
 }
 
-float TsdfFusion::trace(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float t_near,
-                        float t_far, float t_hint) const {
-  // t is depth along the optical axis; dir_W has unit z in the camera frame, so one unit of t
-  // moves |dir_W| metres.
-  const float s = static_cast<float>(volume_.voxel_size_m());
-  const float inv_s = 1.0f / s;
-  const float block_m = static_cast<float>(volume_.block_size_m());
-  const float metres_per_t = dir_W.norm();
-  const float voxel_step = s / metres_per_t;
-  const float free_step = 0.8f * static_cast<float>(options_.truncation_m) / metres_per_t;
-  const float unobserved_step = 0.5f * static_cast<float>(options_.truncation_m) / metres_per_t;
-  const float min_weight = options_.min_weight;
+float TsdfFusion::crossing_near_measurement(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float t_measured,
+                                            float band, float voxel_step) const {
+  // f * truncation_max is how far ahead, in depth along the optical axis (t), the views that
+  // integrated this voxel measured the surface: a Newton step with slope one, then regula
+  // falsi once the crossing is bracketed. Views from about this pose agree with that slope.
+  const float truncation_max = static_cast<float>(options_.truncation_max_m);
+  const uint16_t min_weight = static_cast<uint16_t>(std::ceil(options_.min_weight));
+  const float min_step = 0.5f * voxel_step;
+  float tb = t_measured, fb;
+  if (!sample_trilinear(q0 + tb * dq, &fb)) return 0.0f;
+  for (int step = 0; step < 3; ++step) {
+    float next = tb + fb * truncation_max;
+    if (std::abs(next - tb) < min_step) next = tb + (fb >= 0.0f ? min_step : -min_step);
+    if (std::abs(next - t_measured) > band) return 0.0f;
+    const float ta = tb, fa = fb;
+    tb = next;
+    if (!sample_trilinear(q0 + tb * dq, &fb)) return 0.0f;
+    if ((fa >= 0.0f) == (fb >= 0.0f)) continue;
+    // The surface needs min_weight observations on both sides, as the march demands.
+    const float t_front = fa >= 0.0f ? ta : tb, t_back = fa >= 0.0f ? tb : ta;
+    if (nearest_voxel(q0 + t_front * dq).weight < min_weight || nearest_voxel(q0 + t_back * dq).weight < min_weight)
+      return 0.0f;
+    return fa >= 0.0f ? regula_falsi(q0, dq, ta, fa, tb, fb) : regula_falsi(q0, dq, tb, fb, ta, fa);
+  }
+  return 0.0f;
+}
+
+const Voxel& TsdfFusion::nearest_voxel(const Eigen::Vector3f& q) const {
+  int g[3];
+  for (int a = 0; a < 3; ++a) g[a] = std::min(volume_.axis_voxels(a) - 1, std::max(0, floor_to_int(q[a])));
+  return volume_.data()[volume_.axis_table(0)[g[0]] + volume_.axis_table(1)[g[1]] + volume_.axis_table(2)[g[2]]];
+}
+
+float TsdfFusion::trace(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float metres_per_t, float t_near,
+                        float t_far, float t_measured, float band) const {
+  // t is depth along the optical axis; one unit of t moves metres_per_t metres, |dq| voxels.
+  const int n[3] = {volume_.axis_voxels(0), volume_.axis_voxels(1), volume_.axis_voxels(2)};
+  // Clip the ray to the volume once, so that the march below never leaves it.
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(dq[a]) < 1e-12f) {
+      if (q0[a] < 0.0f || q0[a] >= static_cast<float>(n[a])) return 0.0f;
+      continue;
+    }
+    const float t0 = -q0[a] / dq[a], t1 = (static_cast<float>(n[a]) - q0[a]) / dq[a];
+    t_near = std::max(t_near, std::min(t0, t1));
+    t_far = std::min(t_far, std::max(t0, t1));
+  }
+  if (t_near > t_far) return 0.0f;
+
+  const float voxel_step = static_cast<float>(volume_.voxel_size_m()) / metres_per_t;
+  const float truncation_max = static_cast<float>(options_.truncation_max_m);
+  const float free_step = 0.8f * truncation_max / metres_per_t;
+  // Inside observed blocks a band is never thinner than the smallest truncation.
+  const float unobserved_step = 0.75f * static_cast<float>(options_.truncation_min_m) / metres_per_t;
+  const uint16_t min_weight = static_cast<uint16_t>(std::ceil(options_.min_weight));
+  const int32_t* tx = volume_.axis_table(0);
+  const int32_t* ty = volume_.axis_table(1);
+  const int32_t* tz = volume_.axis_table(2);
   const Voxel* data = volume_.data();
+  const auto address_at = [&](float t, int* g) {
+    const Eigen::Vector3f q = q0 + t * dq;
+    for (int a = 0; a < 3; ++a) g[a] = std::min(n[a] - 1, std::max(0, floor_to_int(q[a])));
+    return tx[g[0]] + ty[g[1]] + tz[g[2]];
+  };
 
   float t = t_near;
-  float prev_t = 0.0f, prev_f = 0.0f;
-  bool prev_positive = false;
+  int g[3];
   // A measured depth starts the march just in front of it, provided that point is observed
   // free space (positive): then no surface lies between it and the band being approached
   // except one thinner than the start offset, which terrain does not have. Anything else
   // (a hint inside or behind a surface, or in unobserved space) marches from t_near.
-  const float hint_start = t_hint - static_cast<float>(options_.truncation_m);
-  if (t_hint > 0.0f && hint_start > t_near && hint_start < t_far) {
-    const Eigen::Vector3f p = origin_W + hint_start * dir_W;
-    const int64_t ax = volume_.axis_term(0, floor_to_int(p.x() * inv_s));
-    const int64_t ay = volume_.axis_term(1, floor_to_int(p.y() * inv_s));
-    const int64_t az = volume_.axis_term(2, floor_to_int(p.z() * inv_s));
-    if (ax >= 0 && ay >= 0 && az >= 0) {
-      const Voxel& voxel = data[ax + ay + az];
-      if (voxel.weight >= min_weight && voxel.tsdf_q > 0) t = hint_start;
+  const float hint_start = t_measured - band;
+  if (t_measured > 0.0f && hint_start > t_near && hint_start < t_far) {
+    const Voxel& voxel = data[address_at(hint_start, g)];
+    if (voxel.weight >= min_weight && voxel.tsdf_q > 0) {
+      // Most rays meet the fused surface within the band of their own measurement.
+      const float t_surface = crossing_near_measurement(q0, dq, t_measured, band, voxel_step);
+      if (t_surface > 0.0f) return t_surface;
+      t = hint_start;
     }
   }
+  float prev_t = 0.0f, prev_f = 0.0f;
+  bool prev_positive = false;
   while (t <= t_far) {
-    const Eigen::Vector3f p = origin_W + t * dir_W;
-    const int g[3] = {floor_to_int(p.x() * inv_s), floor_to_int(p.y() * inv_s), floor_to_int(p.z() * inv_s)};
-    const int64_t ax = volume_.axis_term(0, g[0]), ay = volume_.axis_term(1, g[1]), az = volume_.axis_term(2, g[2]);
-    if (ax < 0 || ay < 0 || az < 0) {  // outside the volume (the ray may still enter it)
-      prev_positive = false;
-      t += 0.5f * block_m / metres_per_t;
-      continue;
-    }
-    const int64_t address = ax + ay + az;
+    const int32_t address = address_at(t, g);
     const Voxel& voxel = data[address];
     if (voxel.weight < min_weight) {
       prev_positive = false;
-      if (volume_.block_observed(static_cast<int>(address >> (3 * TsdfVolume::kBlockShift)))) {
+      if (volume_.block_observed(address >> (3 * TsdfVolume::kBlockShift))) {
         t += unobserved_step;
       } else {  // skip to where the ray leaves this block
         float t_exit = std::numeric_limits<float>::infinity();
         for (int a = 0; a < 3; ++a) {
-          if (std::abs(dir_W[a]) < 1e-9f) continue;
-          const int b = g[a] >> TsdfVolume::kBlockShift;
-          const float face = static_cast<float>(dir_W[a] > 0.0f ? b + 1 : b) * block_m;
-          t_exit = std::min(t_exit, (face - origin_W[a]) / dir_W[a]);
+          if (std::abs(dq[a]) < 1e-12f) continue;
+          const int block = g[a] >> TsdfVolume::kBlockShift;
+          const float face = static_cast<float>((dq[a] > 0.0f ? block + 1 : block) * TsdfVolume::kBlockSide);
+          t_exit = std::min(t_exit, (face - q0[a]) / dq[a]);
         }
-        t = std::max(t + 0.25f * voxel_step, t_exit + 0.25f * voxel_step);
+        t = std::max(t, t_exit) + 0.25f * voxel_step;
       }
       continue;
     }
     const float f = voxel.tsdf();
     if (f < 0.0f) {
-      if (prev_positive) return refine_crossing(origin_W, dir_W, prev_t, prev_f, t, f, voxel_step);
+      if (prev_positive) return refine_crossing(q0, dq, prev_t, prev_f, t, f, voxel_step);
       t += voxel_step;  // behind a surface seen from its back or not yet entered from the front
       continue;
     }
@@ -420,45 +493,88 @@ RaycastStats TsdfFusion::raycast(const Eigen::Isometry3d& X_WC, cv::Mat* depth_m
   const bool use_hint = hint_depth_m != nullptr && hint_depth_m->type() == CV_32FC1 &&
                         hint_depth_m->cols == camera_.width && hint_depth_m->rows == camera_.height;
 
-  const Eigen::Matrix3f R_WC = X_WC.linear().cast<float>();
-  const Eigen::Vector3f origin_W = X_WC.translation().cast<float>();
+  const float inv_s = static_cast<float>(1.0 / volume_.voxel_size_m());
+  const Eigen::Matrix3f dq_C = X_WC.linear().cast<float>() * inv_s;  // camera ray -> voxel units
+  const Eigen::Vector3f q0 = X_WC.translation().cast<float>() * inv_s -
+                             (volume_.origin_block() * TsdfVolume::kBlockSide).cast<float>();
   const float min_depth = static_cast<float>(options_.min_depth_m);
   const float max_depth = static_cast<float>(options_.max_depth_m);
+  const TruncationModel truncation(options_, camera_);
+  const auto trace_pixel = [&](int u, int v) {
+    const std::size_t tile = static_cast<std::size_t>((v / kTilePx) * tiles_x_ + u / kTilePx);
+    const float t_near = std::max(min_depth, tile_near_[tile]);
+    const float t_far = std::min(max_depth, tile_far_[tile]);
+    if (t_near > t_far) return 0.0f;
+    const Eigen::Vector3f ray_C(static_cast<float>((u - camera_.cx) / camera_.fx),
+                                static_cast<float>((v - camera_.cy) / camera_.fy), 1.0f);
+    const float d = use_hint ? hint_depth_m->ptr<float>(v)[u] : 0.0f;
+    return trace(q0, dq_C * ray_C, ray_C.norm(), t_near, t_far, d, d > 0.0f ? truncation.at(d) : 0.0f);
+  };
+
   // Rays go out in 32 x 16 pixel tiles rather than image rows: neighbouring rays read the same
   // voxel blocks, which then stay in the core's cache.
   const int stride = options_.raycast_stride_px;
+  const int coarse = options_.raycast_coarse_first ? 2 * stride : stride;
   constexpr int kTaskW = 32, kTaskH = 16;
   const int tasks_x = (camera_.width + kTaskW - 1) / kTaskW;
   const int tasks_y = (camera_.height + kTaskH - 1) / kTaskH;
   pool_.parallel_for(tasks_x * tasks_y, [&](int task, int) {
     const int u0 = (task % tasks_x) * kTaskW, v0 = (task / tasks_x) * kTaskH;
     const int u_end = std::min(camera_.width, u0 + kTaskW), v_end = std::min(camera_.height, v0 + kTaskH);
-    // First traced pixel at or after the tile corner: traced pixels are the multiples of stride.
-    const int u_first = (u0 + stride - 1) / stride * stride, v_first = (v0 + stride - 1) / stride * stride;
-    for (int v = v_first; v < v_end; v += stride) {
+    const int u_first = (u0 + coarse - 1) / coarse * coarse, v_first = (v0 + coarse - 1) / coarse * coarse;
+    for (int v = v_first; v < v_end; v += coarse) {
       float* out = depth_m->ptr<float>(v);
-      const float* hint = use_hint ? hint_depth_m->ptr<float>(v) : nullptr;
-      const int tile_row = (v / kTilePx) * tiles_x_;
-      for (int u = u_first; u < u_end; u += stride) {
-        const std::size_t tile = static_cast<std::size_t>(tile_row + u / kTilePx);
-        const float t_near = std::max(min_depth, tile_near_[tile]);
-        const float t_far = std::min(max_depth, tile_far_[tile]);
-        if (t_near > t_far) {
-          out[u] = 0.0f;
-          continue;
-        }
-        const Eigen::Vector3f dir_W = R_WC * Eigen::Vector3f(static_cast<float>((u - camera_.cx) / camera_.fx),
-                                                             static_cast<float>((v - camera_.cy) / camera_.fy), 1.0f);
-        out[u] = trace(origin_W, dir_W, t_near, t_far, hint ? hint[u] : 0.0f);
-      }
+      for (int u = u_first; u < u_end; u += coarse) out[u] = trace_pixel(u, v);
     }
   });
+  if (coarse != stride) {
+    // The rest of the stride lattice: a point inside a coarse cell whose four corners found
+    // one smooth surface is interpolated from them; anywhere else (edges, holes, the image
+    // border) it is traced. On a surface a coarse cell (4 px) spans under two voxels inside
+    // 5.5 m, so the interpolation loses no detail the volume holds.
+    const int last_u = (camera_.width - 1) / coarse * coarse, last_v = (camera_.height - 1) / coarse * coarse;
+    const float agree_m = static_cast<float>(3.0 * options_.voxel_size_m);
+    pool_.parallel_for(tasks_x * tasks_y, [&](int task, int) {
+      // A task takes the coarse cells whose top-left corner lies in its tile.
+      const int u_begin = (task % tasks_x) * kTaskW, v_begin = (task / tasks_x) * kTaskH;
+      const int u_end = std::min(camera_.width, u_begin + kTaskW);
+      const int v_end = std::min(camera_.height, v_begin + kTaskH);
+      const int u_first = (u_begin + coarse - 1) / coarse * coarse;
+      const int v_first = (v_begin + coarse - 1) / coarse * coarse;
+      const float inv_coarse = 1.0f / static_cast<float>(coarse);
+      for (int v0 = v_first; v0 < v_end; v0 += coarse) {
+        const bool full_v = v0 + coarse <= last_v;
+        const float* r0 = depth_m->ptr<float>(v0);
+        const float* r1 = full_v ? depth_m->ptr<float>(v0 + coarse) : r0;
+        for (int u0 = u_first; u0 < u_end; u0 += coarse) {
+          bool smooth = full_v && u0 + coarse <= last_u;
+          float d00 = 0.0f, d01 = 0.0f, d10 = 0.0f, d11 = 0.0f;
+          if (smooth) {
+            d00 = r0[u0], d01 = r0[u0 + coarse], d10 = r1[u0], d11 = r1[u0 + coarse];
+            const float lo = std::min(std::min(d00, d01), std::min(d10, d11));
+            const float hi = std::max(std::max(d00, d01), std::max(d10, d11));
+            smooth = lo > 0.0f && hi - lo <= agree_m + 0.02f * lo;
+          }
+          for (int cv = 0; cv < coarse && v0 + cv < camera_.height; cv += stride) {
+            float* out = depth_m->ptr<float>(v0 + cv);
+            const float fv = static_cast<float>(cv) * inv_coarse;
+            for (int cu = cv == 0 ? stride : 0; cu < coarse && u0 + cu < camera_.width; cu += stride) {
+              if (smooth) {
+                const float fu = static_cast<float>(cu) * inv_coarse;
+                const float top = d00 + fu * (d01 - d00), bottom = d10 + fu * (d11 - d10);
+                out[u0 + cu] = top + fv * (bottom - top);
+              } else {
+                out[u0 + cu] = trace_pixel(u0 + cu, v0 + cv);
+              }
+            }
+          }
+        }
+      }
+    });
+  }
   if (stride > 1) fill_between_rays(depth_m);
 
-  for (int v = 0; v < depth_m->rows; ++v) {
-    const float* row = depth_m->ptr<float>(v);
-    for (int u = 0; u < depth_m->cols; ++u) stats.pixels_with_depth += row[u] > 0.0f;
-  }
+  stats.pixels_with_depth = cv::countNonZero(*depth_m);  // depths are >= 0
   stats.ms = stopwatch.elapsed_ms();
   return stats;
 }
@@ -482,20 +598,23 @@ void TsdfFusion::fill_between_rays(cv::Mat* depth_m) {
       const float* r0 = depth_m->ptr<float>(v0);
       const float* r1 = depth_m->ptr<float>(v1);
       float* out = depth_m->ptr<float>(v);
-      for (int u = 0; u < camera_.width; ++u) {
-        if (v == v0 && u % stride == 0) continue;
-        const int u0 = (u / stride) * stride;
+      // Cell by cell along the row, so that the pixel loop needs no division.
+      for (int u0 = 0; u0 < camera_.width; u0 += stride) {
         const int u1 = std::min(u0 + stride, last_u);
-        const float fu = static_cast<float>(u - u0) * inv_stride;
         const float d00 = r0[u0], d01 = r0[u1], d10 = r1[u0], d11 = r1[u1];
         const float lo = std::min(std::min(d00, d01), std::min(d10, d11));
         const float hi = std::max(std::max(d00, d01), std::max(d10, d11));
-        if (lo > 0.0f && hi - lo <= agree_m + 0.02f * lo) {
-          const float top = d00 + fu * (d01 - d00), bottom = d10 + fu * (d11 - d10);
-          out[u] = top + fv * (bottom - top);
-        } else {
-          const bool right = fu > 0.5f, down = fv > 0.5f;
-          out[u] = down ? (right ? d11 : d10) : (right ? d01 : d00);
+        const bool smooth = lo > 0.0f && hi - lo <= agree_m + 0.02f * lo;
+        const int u_end = std::min(camera_.width, u0 + stride);
+        for (int u = (v == v0 ? u0 + 1 : u0); u < u_end; ++u) {
+          const float fu = static_cast<float>(u - u0) * inv_stride;
+          if (smooth) {
+            const float top = d00 + fu * (d01 - d00), bottom = d10 + fu * (d11 - d10);
+            out[u] = top + fv * (bottom - top);
+          } else {
+            const bool right = fu > 0.5f, down = fv > 0.5f;
+            out[u] = down ? (right ? d11 : d10) : (right ? d01 : d00);
+          }
         }
       }
     }
@@ -506,6 +625,8 @@ void TsdfFusion::extract_surface_W(std::vector<Eigen::Vector3f>* points_W) {
   constexpr int kSide = TsdfVolume::kBlockSide;
   const float s = static_cast<float>(volume_.voxel_size_m());
   const float min_weight = std::max(options_.min_weight, 1e-6f);
+  const float truncation_max = static_cast<float>(options_.truncation_max_m);
+  const float max_jump_m = 4.0f * s;
   surface_per_thread_.resize(static_cast<std::size_t>(pool_.threads()));
   for (auto& list : surface_per_thread_) list.clear();
   const int slots = volume_.block_count();
@@ -521,7 +642,7 @@ void TsdfFusion::extract_surface_W(std::vector<Eigen::Vector3f>* points_W) {
         for (int j = 0; j < kSide; ++j)
           for (int i = 0; i < kSide; ++i) {
             const Voxel& a = block[i + kSide * (j + kSide * k)];
-            if (a.weight < min_weight || std::abs(a.tsdf()) >= 1.0f) continue;
+            if (a.weight < min_weight) continue;
             const Eigen::Vector3i g = g0 + Eigen::Vector3i(i, j, k);
             const int local[3] = {i, j, k};
             for (int axis = 0; axis < 3; ++axis) {
@@ -535,8 +656,11 @@ void TsdfFusion::extract_surface_W(std::vector<Eigen::Vector3f>* points_W) {
                 if (b == nullptr) continue;
               }
               const float fa = a.tsdf(), fb = b->tsdf();
-              if (b->weight < min_weight || std::abs(fb) >= 1.0f) continue;
-              if ((fa >= 0.0f) == (fb >= 0.0f)) continue;
+              if (b->weight < min_weight || (fa >= 0.0f) == (fb >= 0.0f)) continue;
+              // A surface changes the distance by about a voxel between neighbours (more at
+              // grazing views); a bigger jump is a silhouette: free space seen past an edge
+              // beside the inside of the object.
+              if (std::abs(fa - fb) * truncation_max > max_jump_m) continue;
               Eigen::Vector3f p = (g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * s;
               p[axis] += s * fa / (fa - fb);
               out.push_back(p);

@@ -1,6 +1,7 @@
 #include "foothold/fusion/tsdf_volume.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <stdexcept>
 
@@ -25,7 +26,11 @@ TsdfVolume::TsdfVolume(double voxel_size_m, const Eigen::Vector3i& blocks)
   voxel_stride_[0] = 1;
   voxel_stride_[1] = kBlockSide;
   voxel_stride_[2] = kBlockSide * kBlockSide;
+  if (static_cast<int64_t>(block_count()) * kBlockVoxels > INT32_MAX)
+    throw std::invalid_argument("TsdfVolume: more than 2^31 voxels");
   voxels_.resize(static_cast<std::size_t>(block_count()) * kBlockVoxels);
+  for (int a = 0; a < 3; ++a) axis_table_[a].resize(static_cast<std::size_t>(axis_voxels(a)));
+  set_origin(origin_block_);
   observed_.assign(static_cast<std::size_t>(block_count()), 0);
 }
 
@@ -38,8 +43,20 @@ Eigen::Vector3d TsdfVolume::max_corner_W() const {
 void TsdfVolume::reset(const Eigen::Vector3i& origin_block) {
   std::fill(voxels_.begin(), voxels_.end(), Voxel{});
   std::fill(observed_.begin(), observed_.end(), 0);
+  set_origin(origin_block);
+}
+
+void TsdfVolume::set_origin(const Eigen::Vector3i& origin_block) {
   origin_block_ = origin_block;
-  for (int a = 0; a < 3; ++a) origin_mod_[a] = positive_mod(origin_block[a], blocks_[a]);
+  for (int a = 0; a < 3; ++a) {
+    origin_mod_[a] = positive_mod(origin_block[a], blocks_[a]);
+    for (int rel = 0; rel < axis_voxels(a); ++rel) {
+      int slot = (rel >> kBlockShift) + origin_mod_[a];
+      if (slot >= blocks_[a]) slot -= blocks_[a];
+      axis_table_[a][static_cast<std::size_t>(rel)] =
+          static_cast<int32_t>(slot * slot_stride_[a] + (rel & (kBlockSide - 1)) * voxel_stride_[a]);
+    }
+  }
 }
 
 int TsdfVolume::shift_to(const Eigen::Vector3i& origin_block) {
@@ -55,8 +72,7 @@ int TsdfVolume::shift_to(const Eigen::Vector3i& origin_block) {
       ++cleared;
     }
   }
-  origin_block_ = origin_block;
-  for (int a = 0; a < 3; ++a) origin_mod_[a] = positive_mod(origin_block[a], blocks_[a]);
+  set_origin(origin_block);
   return cleared;
 }
 

@@ -18,15 +18,15 @@ WorkerPool::~WorkerPool() {
   for (std::thread& worker : workers_) worker.join();
 }
 
-void WorkerPool::parallel_for(int tasks, const std::function<void(int, int)>& fn) {
+void WorkerPool::run(int tasks, Job job) {
   if (tasks <= 0) return;
   if (workers_.empty() || tasks == 1) {
-    for (int task = 0; task < tasks; ++task) fn(task, 0);
+    for (int task = 0; task < tasks; ++task) job.call(job.fn, task, 0);
     return;
   }
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    job_ = &fn;
+    job_ = job;
     tasks_ = tasks;
     next_task_.store(0, std::memory_order_relaxed);
     busy_workers_ = static_cast<int>(workers_.size());
@@ -36,14 +36,14 @@ void WorkerPool::parallel_for(int tasks, const std::function<void(int, int)>& fn
   drain(0);
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [this] { return busy_workers_ == 0; });
-  job_ = nullptr;
+  job_ = Job{nullptr, nullptr};
 }
 
 void WorkerPool::drain(int thread) {
   for (;;) {
     const int task = next_task_.fetch_add(1, std::memory_order_relaxed);
     if (task >= tasks_) return;
-    (*job_)(task, thread);
+    job_.call(job_.fn, task, thread);
   }
 }
 

@@ -26,7 +26,8 @@ class LidarOctomap {
 
   /// Inserts one sweep (world-frame points) seen from sensor_origin_W: the ray to each point
   /// is cleared and its end marked occupied (OctoMap's log-odds update, rays discretised to
-  /// the leaf grid so duplicate rays cost once). Returns the insert time, milliseconds.
+  /// the leaf grid so duplicate rays cost once; inner nodes updated and the tree pruned once
+  /// at the end). Returns the insert time, milliseconds.
   double insert_sweep(const std::vector<Eigen::Vector3f>& points_W, const Eigen::Vector3d& sensor_origin_W);
 
   Occupancy query(const Eigen::Vector3d& p_W) const;

@@ -31,9 +31,11 @@ struct FusionConfig {
   Eigen::Isometry3d X_HC = Eigen::Isometry3d::Identity();
   std::string sensor_source;  // the file the camera and extrinsics came from
 
-  // OctoMap of LIDAR_SWEEP_CLOUD.
-  double octomap_resolution_m = 0.05;
-  double octomap_max_range_m = 10.0;
+  // OctoMap of LIDAR_SWEEP_CLOUD: coarse occupancy for swing-path and occlusion queries (the
+  // surfaces themselves come from the 2 cm TSDF). 10 cm leaves and 8 m rays insert a sweep
+  // 15x faster than 5 cm and 10 m (fusion-bench) and still cover the next steps' region.
+  double octomap_resolution_m = 0.10;
+  double octomap_max_range_m = 8.0;
 };
 
 /// Reads `path`, else config/fusion.yaml when it exists, else uses the defaults. The camera

@@ -78,4 +78,20 @@ struct EdgeErrors {
 EdgeErrors edge_errors(const cv::Mat& estimate_m, const cv::Mat& truth_m, const cv::Mat& mask, double fx_px,
                        int radius_px, double jump_m);
 
+/// The quality figures of a fused view against the truth, as fusion-bench prints them and the
+/// tests assert them. Compared pixels: true depth in (0, max_depth_m] and the true point more
+/// than margin_m inside the box [lo_W, hi_W] (the volume; nearer its faces the truncation band
+/// is cut off). `surface`: those more than 2 px from a depth edge of over 5 cm
+/// (depth_edge_band); `edges`: edge_errors over all compared pixels, radius 3 px, jump 5 cm.
+struct FusionQuality {
+  DepthErrors raw_surface, fused_surface;
+  EdgeErrors raw_edges, fused_edges;
+  cv::Mat compared;  // CV_8UC1, 1 = compared pixel
+  cv::Mat surface;   // CV_8UC1, 1 = compared and away from edges
+};
+FusionQuality compare_with_truth(const cv::Mat& raw_m, const cv::Mat& fused_m, const cv::Mat& truth_m,
+                                 const PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
+                                 const Eigen::Vector3d& lo_W, const Eigen::Vector3d& hi_W, double margin_m,
+                                 double max_depth_m);
+
 }  // namespace foothold::fusion

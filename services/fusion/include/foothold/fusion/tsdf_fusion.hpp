@@ -22,9 +22,16 @@ struct FusionOptions {
   double voxel_size_m = 0.02;
   /// Volume extent, metres; rounded up to whole blocks of 8 voxels (2 cm: 4.00 x 4.00 x 2.08 m).
   Eigen::Vector3d volume_size_m{4.0, 4.0, 2.0};
-  /// Truncation distance, metres: a few sigma of the stereo depth noise at 2-3 m
-  /// (sigma_z = z^2 sigma_d / (f b), about 2 cm at 2 m for sigma_d = 0.2 px).
-  double truncation_m = 0.08;
+  /// Truncation distance per measurement, metres: `truncation_sigmas` times the stereo depth
+  /// noise at the measured depth z, sigma_z = z^2 sigma_d / (f b), clamped to [min, max]. A
+  /// fixed band too narrow for far noise biases the far surface backwards (measurements in
+  /// front of a voxel more than a band away are not averaged in) and one wide enough for 4 m
+  /// rounds every near corner: at 0.2 px this gives 4 cm up to 1.6 m, 14 cm at 3 m, 16 cm from 3.2 m.
+  double truncation_min_m = 0.04;
+  double truncation_max_m = 0.16;
+  double truncation_sigmas = 3.0;
+  /// Disparity noise of one stereo match, pixels (MultiSense SGM: 0.1-0.3 px).
+  double disparity_sigma_px = 0.2;
   /// Cap on a voxel's weight (one per observation): the running average then forgets at
   /// this rate, so the surface follows changes.
   float max_weight = 64.0f;
@@ -50,9 +57,15 @@ struct FusionOptions {
   /// the pixels between (interpolating where the traced neighbours agree). 2 loses nothing at
   /// 2 cm voxels inside 4 m, where a voxel spans more than 2 pixels.
   int raycast_stride_px = 2;
+  /// Trace one ray per 2 x stride pixels first, then the stride lattice only in cells whose
+  /// corners do not agree on one surface (depth edges, holes); the rest is interpolated.
+  bool raycast_coarse_first = true;
   /// Worker threads including the caller.
   int threads = 2;
 };
+
+/// The truncation band half-width for a measurement at depth_m, metres (see FusionOptions).
+double truncation_at_m(const FusionOptions& options, const PinholeCamera& camera, double depth_m);
 
 /// Per-frame counters and timings.
 struct IntegrateStats {
@@ -92,7 +105,8 @@ class TsdfFusion {
   /// 0 where no surface of weight >= min_weight lies within the depth range): the first
   /// positive-to-negative zero crossing along each ray, located by trilinear interpolation.
   /// `hint_depth_m` (optional, CV_32FC1 metres, 0 = none), usually the frame just integrated
-  /// from the same pose, lets each ray start its march just in front of the measured depth.
+  /// from the same pose, lets each ray look for the crossing around its measured depth first
+  /// (when the voxel a band in front of it is observed free space) instead of marching.
   RaycastStats raycast(const Eigen::Isometry3d& X_WC, cv::Mat* depth_m, const cv::Mat* hint_depth_m = nullptr);
 
   /// Every surface point the volume holds, world frame: one point per zero crossing between
@@ -106,11 +120,20 @@ class TsdfFusion {
   void mark_blocks(const cv::Mat& depth_m, const Eigen::Isometry3d& X_WC);
   void integrate_block(int slot, const cv::Mat& depth_m, const Eigen::Isometry3d& X_CW);
   void compute_ray_ranges(const Eigen::Isometry3d& X_WC);
-  float trace(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float t_near, float t_far,
-              float t_hint) const;
-  float refine_crossing(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float ta, float fa, float tb,
-                        float fb, float voxel_step) const;
-  bool sample_trilinear(const Eigen::Vector3f& p_W, float* tsdf) const;
+  // The raycaster works in voxel units relative to the volume's minimum corner (q = p_W / s -
+  // 8 origin_block), where the volume's axis tables give addresses without the ring wrap.
+  // t_measured: the frame's depth on this ray (0 = none), band: its truncation.
+  float trace(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float metres_per_t, float t_near, float t_far,
+              float t_measured, float band) const;
+  float crossing_near_measurement(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float t_measured, float band,
+                                  float voxel_step) const;
+  float refine_crossing(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float ta, float fa, float tb, float fb,
+                        float voxel_step) const;
+  float regula_falsi(const Eigen::Vector3f& q0, const Eigen::Vector3f& dq, float ta, float fa, float tb,
+                     float fb) const;
+  const Voxel& nearest_voxel(const Eigen::Vector3f& q) const;
+
+  bool sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const;
   void fill_between_rays(cv::Mat* depth_m);
   Eigen::Vector3i wanted_origin_block(const Eigen::Isometry3d& X_WC) const;
 

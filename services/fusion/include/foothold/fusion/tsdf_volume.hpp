@@ -15,13 +15,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "foothold/fusion/huge_page_allocator.hpp"
+
 namespace foothold::fusion {
 
 /// 4 bytes: raycasting is bound by memory traffic, and half the bytes of two floats ran it
-/// about a quarter faster (fusion-bench). The fixed-point step is 1/32767 of the truncation.
+/// about a quarter faster (fusion-bench). The distance is stored relative to the largest
+/// truncation (FusionOptions::truncation_max_m), so its step is 1/32767 of that (5 um at 16 cm).
 struct Voxel {
   static constexpr float kTsdfScale = 32767.0f;
-  int16_t tsdf_q = 0;   // signed distance / truncation, in [-1, 1], times kTsdfScale; > 0 in front
+  int16_t tsdf_q = 0;   // signed distance / truncation_max, in [-1, 1], times kTsdfScale; > 0 in front
   uint16_t weight = 0;  // observations so far (capped); 0 = never observed
 
   float tsdf() const { return static_cast<float>(tsdf_q) * (1.0f / kTsdfScale); }
@@ -76,17 +79,21 @@ class TsdfVolume {
   /// axis a, address(g) = term(a, g) summed over the three axes indexes the voxel array.
   /// Returns -1 when g is outside the volume on that axis.
   inline int64_t axis_term(int axis, int g) const {
-    const int rel_block = (g >> kBlockShift) - origin_block_[axis];
-    if (rel_block < 0 || rel_block >= blocks_[axis]) return -1;
-    int slot = rel_block + origin_mod_[axis];
-    if (slot >= blocks_[axis]) slot -= blocks_[axis];
-    return slot * slot_stride_[axis] + (g & (kBlockSide - 1)) * voxel_stride_[axis];
+    const int rel = g - origin_block_[axis] * kBlockSide;
+    if (rel < 0 || rel >= axis_voxels(axis)) return -1;
+    return axis_table_[axis][static_cast<std::size_t>(rel)];
   }
+  /// The same terms as a table over voxel indices relative to the volume's minimum corner
+  /// (g - 8 origin_block), valid for [0, axis_voxels(axis)). The raycaster's inner loop reads
+  /// these instead of recomputing the ring-buffer wrap per sample.
+  const int32_t* axis_table(int axis) const { return axis_table_[axis].data(); }
+  int axis_voxels(int axis) const { return blocks_[axis] * kBlockSide; }
   const Voxel* data() const { return voxels_.data(); }
   Voxel* data() { return voxels_.data(); }
 
  private:
   void clear_slot(int slot);
+  void set_origin(const Eigen::Vector3i& origin_block);
 
   double voxel_size_m_;
   Eigen::Vector3i blocks_;
@@ -94,7 +101,8 @@ class TsdfVolume {
   Eigen::Vector3i origin_mod_ = Eigen::Vector3i::Zero();  // origin_block_ mod blocks_
   int64_t slot_stride_[3];   // voxels between neighbouring slots on each axis
   int64_t voxel_stride_[3];  // 1, 8, 64
-  std::vector<Voxel> voxels_;
+  std::vector<int32_t> axis_table_[3];
+  std::vector<Voxel, HugePageAllocator<Voxel>> voxels_;
   std::vector<uint8_t> observed_;
 };
 

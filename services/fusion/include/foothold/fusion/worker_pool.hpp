@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <condition_variable>
-#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -24,10 +23,19 @@ class WorkerPool {
 
   /// Calls fn(task, thread) for every task in [0, tasks), tasks handed out dynamically, and
   /// returns when all have finished. `thread` is in [0, threads()) and identifies the caller
-  /// of fn for per-thread scratch space. Not re-entrant.
-  void parallel_for(int tasks, const std::function<void(int task, int thread)>& fn);
+  /// of fn for per-thread scratch space. Not re-entrant. `fn` is referred to, not copied
+  /// (a std::function would allocate for the per-frame lambdas' captures).
+  template <class Fn>
+  void parallel_for(int tasks, const Fn& fn) {
+    run(tasks, Job{&fn, [](const void* f, int task, int thread) { (*static_cast<const Fn*>(f))(task, thread); }});
+  }
 
  private:
+  struct Job {
+    const void* fn;
+    void (*call)(const void* fn, int task, int thread);
+  };
+  void run(int tasks, Job job);
   void work(int thread);
   void drain(int thread);
 
@@ -35,7 +43,7 @@ class WorkerPool {
   std::mutex mutex_;
   std::condition_variable wake_;
   std::condition_variable done_;
-  const std::function<void(int, int)>* job_ = nullptr;
+  Job job_{nullptr, nullptr};
   int tasks_ = 0;
   std::atomic<int> next_task_{0};
   int generation_ = 0;
