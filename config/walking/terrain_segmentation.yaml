@@ -5,6 +5,13 @@ segmentation:
     radius_m: 3.0              # the planner looks 1 m ahead: segment only around the stance
   ground:
     report_as_region: true     # the courses' ground is walkable everywhere
+  polygons:
+    # A sweep samples block tops 3-6 cm apart a few metres out: a 5 cm alpha shape is ragged
+    # there and its notches cut one pallet side into 14-18 convex pieces mostly too small
+    # for a foot (the DRC walk stalled on the peak that way). At 10 cm the same regions
+    # come out as 1-7 pieces.
+    alpha_m: 0.10
+    notch_depth_m: 0.10        # tau: notches up to 10 cm (a foot is 15 cm wide) are kept
 service:
   source: both                 # keep both clouds; each request says which one to segment
   segment_every_cloud: false   # the task executor asks when it needs regions
