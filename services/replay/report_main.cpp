@@ -1,7 +1,8 @@
 // replay-report: what the perception services made of a replayed log (scripts/replay runs it).
 //   replay-report --log replay.lcmlog --output-dir D
-// Writes D/regions_<cloud channel>.json (terrain-segmentation's one-shot format) and
-// D/regions_<cloud channel>.png for the last segmented cloud of each kind, prints a summary.
+// Writes D/regions_<cloud channel>.json (terrain-segmentation's one-shot format),
+// D/regions_<cloud channel>.png and the cloud itself, D/cloud_<cloud channel>.pcd (for
+// terrain-segmentation --input), for the last segmented cloud of each kind; prints a summary.
 // Exit status 0 when some cloud was segmented into regions, 1 when none was, 2 on bad
 // arguments or an unreadable log.
 #include <opencv2/imgcodecs.hpp>
@@ -12,6 +13,7 @@
 #include <fstream>
 
 #include "foothold/common/args.hpp"
+#include "foothold/common/pointcloud.hpp"
 #include "foothold/replay/replay_summary.hpp"
 
 int main(int argc, char** argv) {
@@ -35,6 +37,9 @@ int main(int argc, char** argv) {
       const std::string base = dir + "/regions_" + channel;
       std::ofstream(base + ".json") << foothold::replay::regions_to_json(snapshot.regions).dump(1) << "\n";
       cv::imwrite(base + ".png", foothold::replay::render_snapshot(snapshot));
+      foothold::PointCloud cloud;
+      cloud.points = snapshot.points_W;
+      foothold::write_pcd(dir + "/cloud_" + channel + ".pcd", cloud);
       std::printf("last %s snapshot: %d regions from %zu points -> %s.json, %s.png\n", channel.c_str(),
                   snapshot.regions.n_regions, snapshot.points_W.size(), base.c_str(), base.c_str());
     }
