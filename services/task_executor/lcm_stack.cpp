@@ -128,7 +128,10 @@ int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W) {
   request.utime = now_utime();
   request.request_id = next_id_++;
   request.source = cloud_source_;
-  request.min_cloud_utime = fresh_cloud_ ? request.utime : 0;
+  // 0.5 s: a few frame periods at 15 Hz, much less than a step, so a render made for an
+  // earlier re-plan is never taken for this one.
+  constexpr double kFreshCloud_s = 0.5;
+  request.min_cloud_utime = fresh_cloud_ ? request.utime - s_to_utime(kFreshCloud_s) : 0;
   request.stance_frame = to_position_3d(stance_W);
   node_.publish("SEGMENTATION_REQUEST", request);
   return request.request_id;

@@ -14,7 +14,9 @@ namespace foothold::task_executor {
 class LcmStack : public Stack {
  public:
   /// cloud_source: foothold::segmentation_request_t::SOURCE_*; with fresh_cloud, segmentation
-  /// waits for a cloud newer than the request (fused stereo is published on request).
+  /// answers with a cloud whose data is at most 0.5 s older than the request (fused
+  /// stereo is rendered on request from the frames fused so far, so its stamp, the newest
+  /// frame's, is always a little before the request's).
   LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud);
 
   int64_t now_utime() const override;
