@@ -20,4 +20,5 @@ walking:
   commit_margin_s: 0.05        # commit at least this long before the swing foot lands
   standing_deadline_s: 10.0    # re-plan budget while standing (the first LIDAR sweep takes ~6 s)
   standing_retry_s: 0.5        # standing short of the goal with nothing in flight: re-plan after
+  standstill_cloud: lidar      # with --cloud stereo, plans from a standstill use the LIDAR sweep (the camera cannot see the ground at the feet); "same" for stereo throughout
   timeout_s: 900.0

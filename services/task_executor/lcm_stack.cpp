@@ -50,8 +50,8 @@ StanceEvent to_stance_event(const drc::footstep_plan_t& msg) {
 
 }  // namespace
 
-LcmStack::LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud)
-    : node_(node), cloud_source_(cloud_source), fresh_cloud_(fresh_cloud) {
+LcmStack::LcmStack(LcmNode& node, CloudChoice walking, CloudChoice standstill)
+    : node_(node), walking_(walking), standstill_(standstill) {
   node_.subscribe<drc::footstep_plan_t>("NEXT_EXPECTED_DOUBLE_SUPPORT", [this](const drc::footstep_plan_t& msg, const Received&) {
     StanceEvent event = to_stance_event(msg);
     require(!stance_event_ || event.utime >= stance_event_->utime, "utime went backwards");
@@ -123,15 +123,16 @@ std::optional<bool> LcmStack::prompt_answer(int64_t prompt_id) {
   return it->second;
 }
 
-int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W) {
+int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) {
+  const CloudChoice& cloud = moment == Moment::kStandstill ? standstill_ : walking_;
   foothold::segmentation_request_t request{};
   request.utime = now_utime();
   request.request_id = next_id_++;
-  request.source = cloud_source_;
+  request.source = cloud.source;
   // 0.5 s: a few frame periods at 15 Hz, much less than a step, so a render made for an
   // earlier re-plan is never taken for this one.
   constexpr double kFreshCloud_s = 0.5;
-  request.min_cloud_utime = fresh_cloud_ ? request.utime - s_to_utime(kFreshCloud_s) : 0;
+  request.min_cloud_utime = cloud.fresh ? request.utime - s_to_utime(kFreshCloud_s) : 0;
   request.stance_frame = to_position_3d(stance_W);
   node_.publish("SEGMENTATION_REQUEST", request);
   return request.request_id;

@@ -13,17 +13,22 @@ namespace foothold::task_executor {
 
 class LcmStack : public Stack {
  public:
-  /// cloud_source: foothold::segmentation_request_t::SOURCE_*; with fresh_cloud, segmentation
-  /// answers with a cloud whose data is at most 0.5 s older than the request (fused
-  /// stereo is rendered on request from the frames fused so far, so its stamp, the newest
-  /// frame's, is always a little before the request's).
-  LcmStack(LcmNode& node, int8_t cloud_source, bool fresh_cloud);
+  /// A cloud source: foothold::segmentation_request_t::SOURCE_*, and with fresh, segmentation
+  /// answers with a cloud whose data is at most 0.5 s older than the request (fused stereo is
+  /// rendered on request from the frames fused so far, so its stamp, the newest frame's, is
+  /// always a little before the request's).
+  struct CloudChoice {
+    int8_t source;
+    bool fresh;
+  };
+  /// `walking` serves re-plans while walking, `standstill` plans from a standstill.
+  LcmStack(LcmNode& node, CloudChoice walking, CloudChoice standstill);
 
   int64_t now_utime() const override;
   void say(const std::string& text) override;
   int64_t prompt(const std::string& task_name, const std::string& message) override;
   std::optional<bool> prompt_answer(int64_t prompt_id) override;
-  int64_t request_segmentation(const Eigen::Isometry3d& stance_W) override;
+  int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) override;
   std::optional<foothold::planar_region_list_t> take_regions(int64_t request_id) override;
   void request_plan(const drc::footstep_plan_request_t& request) override;
   std::optional<PlanReply> take_plan(int64_t request_utime) override;
@@ -38,8 +43,7 @@ class LcmStack : public Stack {
 
  private:
   LcmNode& node_;
-  int8_t cloud_source_;
-  bool fresh_cloud_;
+  CloudChoice walking_, standstill_;
   std::optional<StanceEvent> stance_event_;
   std::optional<drc::plan_status_t> plan_status_;
   std::optional<std::string> fallen_;

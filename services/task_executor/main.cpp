@@ -139,12 +139,20 @@ int main(int argc, char** argv) {
     const std::string cloud = args.get("--cloud", config.get<std::string>("cloud", "lidar"));
     if (cloud != "lidar" && cloud != "stereo") throw std::invalid_argument("--cloud: expected lidar or stereo, got '" + cloud + "'");
     const bool stereo = cloud == "stereo";
-    foothold::LcmNode node;
+    using Request = foothold::segmentation_request_t;
+    const te::LcmStack::CloudChoice lidar{Request::SOURCE_LIDAR, false};
     // Fused stereo is published on request, so wait for the cloud the request triggers.
-    te::LcmStack stack(node,
-                       stereo ? foothold::segmentation_request_t::SOURCE_STEREO
-                              : foothold::segmentation_request_t::SOURCE_LIDAR,
-                       /*fresh_cloud=*/stereo);
+    const te::LcmStack::CloudChoice fused{Request::SOURCE_STEREO, true};
+    // The camera never sees the ground under and just ahead of the feet (the neck looks 40
+    // degrees down): before the robot has walked, the fused volume holds nothing it can take
+    // its first step on. So from a standstill, stereo walking plans on the LIDAR sweep unless
+    // the config says otherwise; once walking, the ground ahead was seen on the way.
+    const std::string standstill = config.get<std::string>("walking.standstill_cloud", "lidar");
+    if (standstill != "lidar" && standstill != "same") {
+      config.fail("walking.standstill_cloud", "expected lidar or same, got '" + standstill + "'");
+    }
+    foothold::LcmNode node;
+    te::LcmStack stack(node, stereo ? fused : lidar, stereo && standstill == "same" ? fused : lidar);
     te::TaskQueue queue;
     std::vector<const te::ContinuousWalkTask*> walks;
     bool changed = true;

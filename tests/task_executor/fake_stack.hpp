@@ -23,7 +23,8 @@ class FakeStack : public Stack {
     if (it == answers.end()) return std::nullopt;
     return it->second;
   }
-  int64_t request_segmentation(const Eigen::Isometry3d&) override {
+  int64_t request_segmentation(const Eigen::Isometry3d&, Moment moment) override {
+    moments.push_back(moment);
     ++segmentation_requests;
     return segmentation_requests;
   }
@@ -49,6 +50,7 @@ class FakeStack : public Stack {
   void publish_latency(const foothold::replan_latency_t& record) override { latencies.push_back(record); }
 
   std::optional<std::string> fall;
+  std::vector<Moment> moments;  // of every segmentation request
   std::vector<std::string> said, prompts;
   std::map<int64_t, bool> answers;
   int64_t segmentation_requests = 0;

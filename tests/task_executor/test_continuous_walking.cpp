@@ -108,6 +108,11 @@ TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   const TaskResult result = task.tick(stack);
   EXPECT_EQ(result.kind, TaskResult::Kind::kSucceeded) << result.message;
   EXPECT_EQ(task.stats().total.size(), 1u);
+  // The first plan was from a standstill, the others at lift-off.
+  ASSERT_EQ(stack.moments.size(), 3u);
+  EXPECT_EQ(stack.moments[0], Stack::Moment::kStandstill);
+  EXPECT_EQ(stack.moments[1], Stack::Moment::kWalking);
+  EXPECT_EQ(stack.moments[2], Stack::Moment::kWalking);
 }
 
 TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {

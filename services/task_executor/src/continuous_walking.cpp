@@ -100,7 +100,8 @@ void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
   record_.deadline_utime =
       event.standing ? now + s_to_utime(walking_.standing_deadline_s)
                      : event.utime + s_to_utime(event.swing_duration_s - walking_.commit_margin_s);
-  segmentation_request_ = stack.request_segmentation(event.expected.frame_W());
+  segmentation_request_ = stack.request_segmentation(
+      event.expected.frame_W(), event.standing ? Stack::Moment::kStandstill : Stack::Moment::kWalking);
   record_.snapshot_utime = stack.now_utime();
   phase_ = Phase::kWaitRegions;
 }

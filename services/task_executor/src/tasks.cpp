@@ -83,7 +83,7 @@ class SegmentTerrainTask : public TimedTask {
         return timed_out(stack) ? TaskResult::failed("no robot stance received (is atlas-bridge running?)")
                                 : TaskResult::running();
       }
-      request_ = stack.request_segmentation(stance->frame_W());
+      request_ = stack.request_segmentation(stance->frame_W(), Stack::Moment::kStandstill);
     }
     if (auto regions = stack.take_regions(request_)) {
       const int n = regions->n_regions;

@@ -55,8 +55,11 @@ class Stack {
   /// The answer to a prompt once given (true = accept).
   virtual std::optional<bool> prompt_answer(int64_t prompt_id) = 0;
 
+  /// Which cloud a segmentation request is for: re-plans while walking, or a plan from a
+  /// standstill (the stack may use another sensor for those, see LcmStack).
+  enum class Moment { kWalking, kStandstill };
   /// Asks segmentation to segment the latest cloud now; returns the request id.
-  virtual int64_t request_segmentation(const Eigen::Isometry3d& stance_W) = 0;
+  virtual int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) = 0;
   /// The regions answering that request, once (subsequent calls return nothing).
   virtual std::optional<foothold::planar_region_list_t> take_regions(int64_t request_id) = 0;
 
