@@ -1,5 +1,5 @@
 # The common library: one of each thing every service needs (see include/foothold/common/).
-# Split in three so a service only pays for what it uses: PCL and OpenCV stay out of
+# Split so that a service only pays for what it uses: PCL and OpenCV stay out of
 # services that do not need them.
 
 add_library(foothold_common
@@ -24,8 +24,13 @@ target_link_libraries(foothold_common_image PUBLIC foothold_common ${OpenCV_LIBS
 target_include_directories(foothold_common_image PRIVATE "${LIBDEFLATE_INCLUDE_DIR}")
 target_include_directories(foothold_common_image SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
-add_library(foothold_common_pcl src/pointcloud.cpp src/pcl_conversions.cpp)
-target_link_libraries(foothold_common_pcl PUBLIC foothold_common ${PCL_LIBRARIES})
+# PointCloud, its LCM conversion and PCD files, without PCL: a program that only reads and
+# writes clouds does not load PCL and VTK (150 shared libraries, most of a one-shot tool's run).
+add_library(foothold_common_cloud src/pointcloud.cpp)
+target_link_libraries(foothold_common_cloud PUBLIC foothold_common)
+
+add_library(foothold_common_pcl src/pcl_conversions.cpp)
+target_link_libraries(foothold_common_pcl PUBLIC foothold_common_cloud foothold_common ${PCL_LIBRARIES})
 target_include_directories(foothold_common_pcl SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(foothold_common_pcl PUBLIC ${PCL_DEFINITIONS})
 

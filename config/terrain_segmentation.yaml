@@ -39,6 +39,7 @@ segmentation:
     max_plane_distance_m: 0.015
     max_angle_deg: 10.0
     min_points: 40
+    absorb_fragments: true     # merge a small neighbour (< 1/8 the size) lying within 1.5 cm of the plane
   polygons:
     min_area_m2: 0.01
     min_width_m: 0.05          # narrower regions (single far scan lines) are dropped

@@ -7,4 +7,4 @@ target_link_libraries(foothold_replay PUBLIC foothold_common nlohmann_json::nloh
 add_executable(lcmlog-cut cut_main.cpp)
 target_link_libraries(lcmlog-cut PRIVATE foothold_replay)
 add_executable(replay-report report_main.cpp)
-target_link_libraries(replay-report PRIVATE foothold_replay foothold_common_pcl)
+target_link_libraries(replay-report PRIVATE foothold_replay foothold_common_cloud)

@@ -18,17 +18,20 @@ set_source_files_properties(src/robust_normal_estimator.cpp PROPERTIES
   COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math")
 target_include_directories(foothold_terrain_segmentation PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(foothold_terrain_segmentation SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(foothold_terrain_segmentation PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+# OpenCV core + imgproc only: imgcodecs alone would load ~120 shared libraries into the
+# one-shot (render.cpp writes its PNG with zlib).
+target_link_libraries(foothold_terrain_segmentation PUBLIC Eigen3::Eigen Threads::Threads opencv_core opencv_imgproc
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 # The LCM service, regions -> foothold.planar_region_list_t, and the YAML config -> options.
 add_library(foothold_terrain_segmentation_io src/lcm_regions.cpp src/options_config.cpp
   src/segmentation_service.cpp)
 target_link_libraries(foothold_terrain_segmentation_io PUBLIC foothold_terrain_segmentation foothold_common)
 
+# Without PCL: reading a PCD is common's foothold_common_cloud; PCL and VTK would be most of
+# a one-shot run's time.
 add_executable(terrain-segmentation main.cpp)
-target_link_libraries(terrain-segmentation PRIVATE foothold_terrain_segmentation_io foothold_common_pcl
-  ${OpenCV_LIBS})
+target_link_libraries(terrain-segmentation PRIVATE foothold_terrain_segmentation_io foothold_common_cloud)
 
 # The benchmark compares against PCL's own normal estimation + region growing.
 find_package(PCL REQUIRED COMPONENTS common io kdtree search features segmentation filters)

@@ -2,6 +2,9 @@
 // voxel leaves, against PCL's own pipeline (VoxelGrid + NormalEstimationOMP + RegionGrowing)
 // on the same cloud and threads.
 //   terrain-segmentation-bench [--input cloud.pcd] [--repeats N] [--threads T] [--config F]
+//   terrain-segmentation-bench --pcl-once [--input cloud.pcd] [--threads T]
+// --pcl-once is the PCL pipeline as a whole process (PCL reads the file, one run, exit), to
+// time against the terrain-segmentation one-shot with /usr/bin/time.
 #include <foothold/common/args.hpp>
 #include <foothold/common/config.hpp>
 #include <foothold/common/log.hpp>
@@ -10,6 +13,7 @@
 #include <foothold/common/time.hpp>
 
 #include <pcl/features/normal_3d_omp.h>
+#include <pcl/io/pcd_io.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/region_growing.h>
@@ -116,9 +120,10 @@ void print_row(const char* label, const ts::StageTimes& t, double min_total, dou
 int main(int argc, char** argv) {
   foothold::log::set_program_name("terrain-segmentation-bench");
   const foothold::Args args = foothold::Args::parse_or_exit(
-      argc, argv, {"--input", "--repeats", "--threads", "--config", "--pcl-repeats"}, {"--no-pcl"},
+      argc, argv, {"--input", "--repeats", "--threads", "--config", "--pcl-repeats"}, {"--no-pcl", "--pcl-once"},
       "usage: terrain-segmentation-bench [--input cloud.pcd] [--repeats N] [--threads T] [--config F]\n"
-      "                                  [--pcl-repeats N] [--no-pcl]\n");
+      "                                  [--pcl-repeats N] [--no-pcl]\n"
+      "       terrain-segmentation-bench --pcl-once [--input cloud.pcd] [--threads T]\n");
   // Freed buffers stay in the process, as in the long-running service: the VM this runs on
   // charges ~20 ms of page faults per segmentation otherwise.
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
@@ -131,6 +136,13 @@ int main(int argc, char** argv) {
                                                          : foothold::Config::parse("{}", "(defaults)");
     ts::SegmentationOptions options = ts::options_from_config(config);
     options.threads = args.get_int("--threads", options.threads);
+    if (args.has("--pcl-once")) {
+      const pcl::PointCloud<pcl::PointXYZ>::Ptr pcl_cloud(new pcl::PointCloud<pcl::PointXYZ>);
+      if (pcl::io::loadPCDFile(input, *pcl_cloud) != 0) throw std::runtime_error(input + ": PCL cannot read it");
+      const PclTimes t = run_pcl(pcl_cloud, options.threads);
+      std::printf("PCL pipeline: %zu points, %zu clusters, %.1f ms\n", pcl_cloud->size(), t.clusters, t.total);
+      return 0;
+    }
     const foothold::PointCloud cloud = foothold::read_pcd(input);
     std::printf("%s: %zu points, %d threads, median of %d runs (ms; min = fastest total, cpu = process\n"
                 "CPU time of all threads per run)\n",

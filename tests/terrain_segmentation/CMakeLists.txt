@@ -6,7 +6,7 @@ target_include_directories(test_terrain_segmentation SYSTEM PRIVATE ${OpenCV_INC
 
 foothold_add_gtest(test_terrain_segmentation_real
   SOURCES test_terrain_segmentation_real.cpp
-  LIBS foothold_terrain_segmentation foothold_common_pcl nlohmann_json::nlohmann_json
+  LIBS foothold_terrain_segmentation foothold_common_cloud nlohmann_json::nlohmann_json
   TIMEOUT 60)
 # The command-line tests run the executable.
 add_dependencies(test_terrain_segmentation_real terrain-segmentation)
@@ -18,3 +18,18 @@ foothold_add_gtest(test_terrain_segmentation_service
   TIMEOUT 60)
 target_include_directories(test_terrain_segmentation_service SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(test_terrain_segmentation_service terrain-segmentation)
+
+# common's PCL-free PCD reader, against PCL (the one-shot reads clouds with it).
+foothold_add_gtest(test_pcd_reader
+  SOURCES test_pcd_reader.cpp
+  LIBS foothold_common_pcl
+  TIMEOUT 60)
+
+# Against the simulator's truth: needs the multisense-sim library (FOOTHOLD_ONLY must include
+# multisense_sim).
+if(TARGET foothold_multisense_sim)
+  foothold_add_gtest(test_terrain_segmentation_sim
+    SOURCES test_terrain_segmentation_sim.cpp
+    LIBS foothold_terrain_segmentation foothold_multisense_sim
+    TIMEOUT 90)
+endif()

@@ -6,14 +6,17 @@
 
 #include <foothold/common/pointcloud.hpp>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <string>
 
 #include "foothold/terrain_segmentation/terrain_segmenter.hpp"
@@ -216,9 +219,53 @@ TEST(OneShot, BadInputGivesAMessageAndANonZeroExit) {
     std::filesystem::remove(path);
   }
   {
+    // Collinear points (one scan line): no region, told so, and no crash.
+    PointCloud line;
+    for (int i = 0; i < 5000; ++i) line.push_back(Eigen::Vector3f(0.001f * i, 0.0005f * i, 0.2f));
+    const std::string path = temp_path("line.pcd");
+    write_pcd(path, line);
+    const CliRun r = run("--input " + path + " --output " + out);
+    EXPECT_EQ(r.status, 3) << r.output;
+    EXPECT_NE(r.output.find(path), std::string::npos) << r.output;
+    std::filesystem::remove(path);
+  }
+  {
+    // A damaged file: the message names it.
+    const std::string path = temp_path("damaged.pcd");
+    std::ofstream(path) << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100\nHEIGHT 1\n"
+                           "POINTS 100\nDATA binary_compressed\n\x10\x00\x00\x00\xb0\x04\x00\x00garbage";
+    const CliRun r = run("--input " + path + " --output " + out);
+    EXPECT_EQ(r.status, 1) << r.output;
+    EXPECT_NE(r.output.find(path), std::string::npos) << r.output;
+    std::filesystem::remove(path);
+  }
+  {
     const CliRun r = run("--input " + kTerrainMed);
     EXPECT_EQ(r.status, 2) << "--output is required";
   }
+  std::filesystem::remove(out);
+}
+
+TEST(OneShot, FiveMillionPointsAreDownsampledInBoundedTimeAndMemory) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> xy(-5.0f, 5.0f);
+  std::normal_distribution<float> z(0.0f, 0.01f);
+  PointCloud huge;
+  huge.points.resize(5'000'000);
+  for (auto& p : huge.points) p = Eigen::Vector3f(xy(rng), xy(rng), z(rng));
+  const std::string path = temp_path("huge.pcd"), out = temp_path("huge.json");
+  write_pcd(path, huge);
+  huge.clear();
+  const auto start = std::chrono::steady_clock::now();
+  const CliRun r = run("--input " + path + " --output " + out);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  rusage children;
+  getrusage(RUSAGE_CHILDREN, &children);
+  EXPECT_TRUE(r.status == 0 || r.status == 3) << r.output;
+  EXPECT_NE(r.output.find("leaf enlarged"), std::string::npos) << "the log says it downsampled: " << r.output;
+  EXPECT_LT(seconds, 30.0);
+  EXPECT_LT(children.ru_maxrss, 1'500'000) << "kB";  // the cloud is 60 MB
+  std::filesystem::remove(path);
   std::filesystem::remove(out);
 }
 

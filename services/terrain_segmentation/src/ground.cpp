@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "foothold/terrain_segmentation/parallel.hpp"
 #include "foothold/terrain_segmentation/random.hpp"
 
 namespace foothold::terrain_segmentation {
@@ -15,67 +16,103 @@ constexpr double kPi = 3.14159265358979323846;
 std::optional<Plane> fit_dominant_plane(const std::vector<Eigen::Vector3f>& points,
                                         const std::vector<uint32_t>& candidates,
                                         const Eigen::Vector3f& axis, int iterations,
-                                        double inlier_m, double max_tilt_deg, int sample_points) {
-  if (candidates.size() < 3) return std::nullopt;
-  std::vector<Eigen::Vector3f> sample;
+                                        double inlier_m, double max_tilt_deg, int sample_points,
+                                        int threads) {
+  if (candidates.size() < 3 || iterations <= 0) return std::nullopt;
+  // The sample as separate x, y, z arrays, so that counting inliers vectorizes.
   const std::size_t stride =
       std::max<std::size_t>(1, candidates.size() / static_cast<std::size_t>(std::max(3, sample_points)));
-  sample.reserve(candidates.size() / stride + 1);
-  for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(points[candidates[i]]);
+  const std::size_t m = (candidates.size() + stride - 1) / stride;
+  std::vector<float> xs(m), ys(m), zs(m);
+  for (std::size_t s = 0; s < m; ++s) {
+    const Eigen::Vector3f& p = points[candidates[s * stride]];
+    xs[s] = p.x();
+    ys[s] = p.y();
+    zs[s] = p.z();
+  }
 
+  // All hypotheses are drawn first, in one sequence, then scored in parallel: the result does
+  // not depend on the thread count.
   const float min_cos_tilt = static_cast<float>(std::cos(max_tilt_deg * kPi / 180.0));
   const float threshold = static_cast<float>(inlier_m);
   const Eigen::Vector3f unit_axis = axis.normalized();
   uint32_t state = 0x2545F491u;
-  int best_inliers = 0;
-  Plane best;
-  const uint32_t m = static_cast<uint32_t>(sample.size());
-  for (int it = 0; it < iterations; ++it) {
-    const Eigen::Vector3f& a = sample[next_random(&state) % m];
-    const Eigen::Vector3f& b = sample[next_random(&state) % m];
-    const Eigen::Vector3f& c = sample[next_random(&state) % m];
+  std::vector<Plane> hypotheses(static_cast<std::size_t>(iterations));
+  std::vector<int> inliers(hypotheses.size(), 0);
+  auto sample_point = [&](uint32_t s) { return Eigen::Vector3f(xs[s], ys[s], zs[s]); };
+  for (Plane& h : hypotheses) {
+    const Eigen::Vector3f a = sample_point(next_random(&state) % static_cast<uint32_t>(m));
+    const Eigen::Vector3f b = sample_point(next_random(&state) % static_cast<uint32_t>(m));
+    const Eigen::Vector3f c = sample_point(next_random(&state) % static_cast<uint32_t>(m));
     Eigen::Vector3f normal = (b - a).cross(c - a);
     const float length = normal.norm();
+    h.normal = Eigen::Vector3f::Zero();  // marks a rejected draw
     if (!(length > 1e-9f)) continue;
     normal /= length;
     if (normal.dot(unit_axis) < 0) normal = -normal;
     if (normal.dot(unit_axis) < min_cos_tilt) continue;
-    const float d = -normal.dot(a);
-    int inliers = 0;
-    for (const Eigen::Vector3f& p : sample) inliers += std::abs(normal.dot(p) + d) < threshold;
-    if (inliers > best_inliers) {
-      best_inliers = inliers;
-      best.normal = normal;
-      best.d = d;
+    h.normal = normal;
+    h.d = -normal.dot(a);
+  }
+  parallel_for(hypotheses.size(), threads, 16, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t h = begin; h < end; ++h) {
+      const Plane& plane = hypotheses[h];
+      if (plane.normal.squaredNorm() == 0) continue;
+      const float nx = plane.normal.x(), ny = plane.normal.y(), nz = plane.normal.z(), d = plane.d;
+      int count = 0;
+      for (std::size_t s = 0; s < m; ++s) count += std::abs(nx * xs[s] + ny * ys[s] + nz * zs[s] + d) < threshold;
+      inliers[h] = count;
+    }
+  });
+  int best_inliers = 0;
+  Plane best;
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    if (inliers[h] > best_inliers) {
+      best_inliers = inliers[h];
+      best = hypotheses[h];
     }
   }
   if (best_inliers < 3) return std::nullopt;
 
-  // Least squares on the consensus of all candidates, not just the sample.
-  std::vector<uint32_t> consensus;
-  consensus.reserve(candidates.size());
-  for (uint32_t i : candidates) {
-    if (std::abs(best.distance(points[i])) < threshold) consensus.push_back(i);
+  // Least squares on the consensus, repeated with the consensus of each fit: the best
+  // hypothesis is three sampled points, and the consensus of one tilted by noise is itself
+  // tilted (on terrain_med.pcd the first fit varied from 8.5 to 11.4 degrees with the order of
+  // the points; four fits agree to within 0.3). The first rounds use the sample, the last
+  // one every candidate.
+  constexpr int kRefinements = 4;
+  for (int round = 0; round < kRefinements; ++round) {
+    const bool last = round + 1 == kRefinements;
+    IncrementalPlaneEstimator estimator;
+    if (last) {
+      for (uint32_t i : candidates) {
+        if (std::abs(best.distance(points[i])) < threshold) estimator.add(points[i]);
+      }
+    } else {
+      for (std::size_t s = 0; s < m; ++s) {
+        const Eigen::Vector3f p(xs[s], ys[s], zs[s]);
+        if (std::abs(best.distance(p)) < threshold) estimator.add(p);
+      }
+    }
+    Plane refined;
+    if (!estimator.fit(unit_axis, &refined) || refined.normal.dot(unit_axis) < min_cos_tilt) break;
+    best = refined;
   }
-  Plane refined;
-  if (!fit_plane(points, &consensus, unit_axis, &refined)) return best;
-  if (refined.normal.dot(unit_axis) < min_cos_tilt) return best;
-  return refined;
+  return best;
 }
 
 std::optional<Eigen::Vector3f> estimate_up(const std::vector<Eigen::Vector3f>& points,
-                                           const SegmentationOptions::Up& options) {
+                                           const SegmentationOptions::Up& options, int threads) {
   std::vector<uint32_t> all(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) all[i] = static_cast<uint32_t>(i);
   const std::optional<Plane> plane =
       fit_dominant_plane(points, all, Eigen::Vector3f::UnitZ(), options.iterations,
-                         options.inlier_m, options.max_tilt_deg, options.sample_points);
+                         options.inlier_m, options.max_tilt_deg, options.sample_points, threads);
   if (!plane) return std::nullopt;
   return plane->normal;
 }
 
 GroundModel find_ground(const std::vector<Eigen::Vector3f>& points_A,
-                        const SegmentationOptions::Ground& options) {
+                        const SegmentationOptions::Ground& options, int threads) {
   GroundModel model;
   model.is_ground.assign(points_A.size(), 0);
   if (options.mode == SegmentationOptions::Ground::Mode::kOff || points_A.empty()) return model;
@@ -96,7 +133,7 @@ GroundModel find_ground(const std::vector<Eigen::Vector3f>& points_A,
     }
   }
   model.plane = fit_dominant_plane(points_A, candidates, Eigen::Vector3f::UnitZ(), options.iterations,
-                                   options.inlier_m, options.max_tilt_deg, options.sample_points);
+                                   options.inlier_m, options.max_tilt_deg, options.sample_points, threads);
   if (!model.plane) return model;
   const float threshold = static_cast<float>(options.inlier_m);
   for (std::size_t i = 0; i < points_A.size(); ++i) {

@@ -26,11 +26,13 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
   // Points are sorted by vertical column of cells (edge = radius), then by cell height: a
   // column's neighbours are found with 9 hash lookups per column rather than 27 per cell,
   // which matters because each lookup is a cache miss.
-  CellHashMap columns(n);
+  // A 5 cm column holds about ten points of a LIDAR sweep: start the table at that, not at
+  // one column per point (the fresh memory of an oversized table is most of its cost).
+  CellHashMap columns(n / 8);
   std::vector<int32_t> column_of_point(n);
   std::vector<int32_t> cell_z(n);
   std::vector<Eigen::Vector2i> column_coords;
-  column_coords.reserve(n);
+  column_coords.reserve(n / 8);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3i c = cell_of((*points)[i], inv_cell);
     const int32_t id = columns.insert(cell_key(c.x(), c.y(), 0));
@@ -62,7 +64,8 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
 
   Neighborhoods result;
   result.stride = k;
-  result.index.resize(n * static_cast<std::size_t>(k));
+  // Not value-initialized: only the first count[i] entries of a list are written and read.
+  result.index.reset(new uint32_t[n * static_cast<std::size_t>(k)]);
   result.count.resize(n);
 
   const int workers = std::max(1, threads);
@@ -132,7 +135,7 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
         std::array<uint16_t, kRings + 1> ring_start{};
         for (std::size_t t = 0; t < m; ++t) ++ring_start[ring_of(found[t].first) + 1];
         for (int b = 0; b < kRings; ++b) ring_start[b + 1] += ring_start[b];
-        uint32_t* out = result.index.data() + static_cast<std::size_t>(i) * k;
+        uint32_t* out = result.index.get() + static_cast<std::size_t>(i) * k;
         for (std::size_t t = 0; t < m; ++t) out[ring_start[ring_of(found[t].first)]++] = found[t].second;
         result.count[i] = static_cast<uint16_t>(m);
       }

@@ -90,6 +90,7 @@ SegmentationOptions options_from_config(const Config& config) {
   r.positive(s + "grow.max_plane_distance_m", &o.grow.max_plane_distance_m);
   r.angle(s + "grow.max_angle_deg", &o.grow.max_angle_deg);
   r.positive(s + "grow.min_points", &o.grow.min_points);
+  r.flag(s + "grow.absorb_fragments", &o.grow.absorb_fragments);
 
   r.non_negative(s + "polygons.min_area_m2", &o.polygons.min_area_m2);
   r.non_negative(s + "polygons.min_width_m", &o.polygons.min_width_m);

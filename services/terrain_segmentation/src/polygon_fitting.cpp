@@ -94,6 +94,7 @@ cv::Mat dilate_by_disc(const std::vector<cv::Point>& seeds, int radius_px, int r
 }
 
 constexpr int kMaxDecompositionDepth = 12;
+constexpr double kFilledHullFraction = 0.9;
 
 void decompose(const Polygon2& polygon, double notch_depth_m, double min_piece_area_m2, int depth,
                std::vector<Polygon2>* pieces) {
@@ -363,8 +364,20 @@ bool PolygonFitter::fit(const std::vector<Eigen::Vector3f>& points,
 
   const Rectangle2 rectangle = min_area_rectangle(hull, Eigen::Vector2f::UnitX());
   if (rectangle.size.minCoeff() < options_.min_width_m) return false;
-  Polygon2 outline = concave_outline(projected, options_.alpha_m, options_.outline_resolution_m,
-                                     options_.simplify_m);
+  // Far from the sensor a face is sampled in scan lines more than 2 alpha apart: the outline
+  // at alpha would follow each line and the decomposition cut the face into strips. The
+  // smallest alpha (up to 3 x) whose outline fills 90 % of the hull is taken; a truly concave
+  // region (an L) fills less at every alpha and keeps the configured one.
+  Polygon2 outline;
+  const double hull_area = signed_area(hull);
+  for (const double scale : {1.0, 2.0, 3.0}) {
+    // The raster coarsens with alpha: the same disc in pixels, a quarter of the pixels at 2 x.
+    Polygon2 candidate = concave_outline(projected, scale * options_.alpha_m, scale * options_.outline_resolution_m,
+                                         options_.simplify_m);
+    const bool fills = candidate.size() >= 3 && signed_area(candidate) >= kFilledHullFraction * hull_area;
+    if (scale == 1.0 || fills) outline = std::move(candidate);
+    if (fills) break;
+  }
   if (outline.size() < 3) outline = hull;
   std::vector<Polygon2> pieces =
       convex_decomposition(outline, options_.notch_depth_m, options_.min_piece_area_m2);

@@ -1,9 +1,12 @@
 #include "foothold/terrain_segmentation/render.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <cstdint>
+#include <fstream>
 #include <stdexcept>
 
 namespace foothold::terrain_segmentation {
@@ -66,14 +69,67 @@ cv::Mat render_top_view(const SegmentationResult& result, int max_side_px) {
   return image;
 }
 
-void write_render(const std::string& path, const SegmentationResult& result) {
-  bool written = false;
-  try {
-    written = cv::imwrite(path, render_top_view(result));
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": " + e.what());
+namespace {
+
+// PNG by hand (zlib does the compression): OpenCV's imgcodecs would load about 120 shared
+// libraries into the one-shot, several times the cost of the segmentation itself.
+void append_chunk(std::string* png, const char type[4], const std::string& data) {
+  auto append_u32 = [png](uint32_t v) {
+    const char bytes[4] = {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+                           static_cast<char>(v)};
+    png->append(bytes, 4);
+  };
+  append_u32(static_cast<uint32_t>(data.size()));
+  const std::string typed = std::string(type, 4) + data;
+  png->append(typed);
+  append_u32(static_cast<uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(typed.data()), static_cast<uInt>(typed.size()))));
+}
+
+std::string encode_png(const cv::Mat& bgr) {
+  // Rows of RGB, each behind filter byte 0 (none).
+  std::string raw;
+  raw.reserve(static_cast<std::size_t>(bgr.rows) * (3 * bgr.cols + 1));
+  for (int r = 0; r < bgr.rows; ++r) {
+    raw.push_back(0);
+    const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(r);
+    for (int c = 0; c < bgr.cols; ++c) {
+      raw.push_back(static_cast<char>(row[c][2]));
+      raw.push_back(static_cast<char>(row[c][1]));
+      raw.push_back(static_cast<char>(row[c][0]));
+    }
   }
-  if (!written) throw std::runtime_error(path + ": cannot write the image");
+  uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
+  std::string packed(packed_size, '\0');
+  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(raw.data()),
+                static_cast<uLong>(raw.size()), 6) != Z_OK) {
+    throw std::runtime_error("zlib failed");
+  }
+  packed.resize(packed_size);
+  std::string header(13, '\0');
+  const uint32_t size[2] = {static_cast<uint32_t>(bgr.cols), static_cast<uint32_t>(bgr.rows)};
+  for (int i = 0; i < 2; ++i) {
+    for (int b = 0; b < 4; ++b) header[4 * i + b] = static_cast<char>(size[i] >> (24 - 8 * b));
+  }
+  header[8] = 8;  // bits per channel
+  header[9] = 2;  // RGB
+  std::string png = "\x89PNG\r\n\x1a\n";
+  append_chunk(&png, "IHDR", header);
+  append_chunk(&png, "IDAT", packed);
+  append_chunk(&png, "IEND", "");
+  return png;
+}
+
+}  // namespace
+
+void write_render(const std::string& path, const SegmentationResult& result) {
+  const std::string extension = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  if (extension != ".png" && extension != ".PNG") throw std::runtime_error(path + ": the render is written as PNG (.png)");
+  const std::string png = encode_png(render_top_view(result));
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(png.data(), static_cast<std::streamsize>(png.size()));
+  out.close();
+  if (!out) throw std::runtime_error(path + ": cannot write the image");
 }
 
 }  // namespace foothold::terrain_segmentation

@@ -88,7 +88,7 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   // 1. Voxel grid; a cloud that would keep too many points gets a coarser leaf.
   std::vector<Eigen::Vector3f> points;
   double leaf_m = options.voxel.leaf_m;
-  while (!voxel_downsample(*source, leaf_m, options.voxel.max_points, &points)) {
+  while (!voxel_downsample(*source, leaf_m, options.voxel.max_points, &points, threads)) {
     leaf_m *= 2;
     std::ostringstream note;
     note << "over " << options.voxel.max_points << " voxels: leaf enlarged to " << leaf_m << " m";
@@ -105,7 +105,7 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   Eigen::Vector3f up = Eigen::Vector3f::UnitZ();
   if (up_C) {
     up = up_C->normalized();
-  } else if (const std::optional<Eigen::Vector3f> found = estimate_up(points, options.up)) {
+  } else if (const std::optional<Eigen::Vector3f> found = estimate_up(points, options.up, threads)) {
     up = *found;
   } else {
     result.notes.push_back("no dominant plane found: using the cloud's z axis as up");
@@ -113,7 +113,7 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   result.up = up;
   result.R_AC = Eigen::Quaternionf::FromTwoVectors(up, Eigen::Vector3f::UnitZ()).toRotationMatrix();
   for (Eigen::Vector3f& p : points) p = result.R_AC * p;
-  const GroundModel ground = find_ground(points, options.ground);
+  const GroundModel ground = find_ground(points, options.ground, threads);
   std::vector<Eigen::Vector3f> working, ground_points;
   working.reserve(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {

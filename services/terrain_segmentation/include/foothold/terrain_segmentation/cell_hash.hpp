@@ -1,7 +1,7 @@
 // Integer 3D cells and an open-addressing map from cell to a dense id, shared by the voxel
 // grid and the neighbour grid. Written by hand because std::unordered_map allocates a node per
 // cell (tens of thousands per cloud) and chases a pointer per lookup; this map is two flat
-// arrays sized once per call.
+// arrays, sized once per call where the caller knows the count.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,31 +33,24 @@ class CellHashMap {
  public:
   static constexpr int32_t kMissing = -1;
 
-  /// Room for max_entries cells; inserting more is the caller's error (check size()).
-  explicit CellHashMap(std::size_t max_entries) {
-    std::size_t capacity = 16;
-    shift_ = 60;
-    while (capacity < 2 * max_entries + 2) {
-      capacity <<= 1;
-      --shift_;
-    }
-    mask_ = capacity - 1;
-    keys_.assign(capacity, kEmpty);
-    ids_.resize(capacity);
-  }
+  /// Room for expected_entries cells; the table doubles when it fills beyond half.
+  explicit CellHashMap(std::size_t expected_entries) { allocate(expected_entries); }
 
   /// The id of `key`, inserting it with id size() when new.
   int32_t insert(uint64_t key) {
     std::size_t slot = hash(key);
     for (;;) {
       if (keys_[slot] == key) return ids_[slot];
-      if (keys_[slot] == kEmpty) {
-        keys_[slot] = key;
-        ids_[slot] = size_;
-        return size_++;
-      }
+      if (keys_[slot] == kEmpty) break;
       slot = (slot + 1) & mask_;
     }
+    if (2 * static_cast<std::size_t>(size_) + 2 > mask_ + 1) {
+      grow();
+      return insert(key);
+    }
+    keys_[slot] = key;
+    ids_[slot] = size_;
+    return size_++;
   }
 
   int32_t find(uint64_t key) const {
@@ -73,6 +66,31 @@ class CellHashMap {
 
  private:
   static constexpr uint64_t kEmpty = ~uint64_t{0};  // never a valid key (top bit unused)
+  void allocate(std::size_t entries) {
+    std::size_t capacity = 16;
+    shift_ = 60;
+    while (capacity < 2 * entries + 2) {
+      capacity <<= 1;
+      --shift_;
+    }
+    mask_ = capacity - 1;
+    keys_.assign(capacity, kEmpty);
+    ids_.resize(capacity);
+  }
+  void grow() {
+    std::vector<uint64_t> keys;
+    std::vector<int32_t> ids;
+    keys.swap(keys_);
+    ids.swap(ids_);
+    allocate(2 * static_cast<std::size_t>(size_) + 2);
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == kEmpty) continue;
+      std::size_t slot = hash(keys[i]);
+      while (keys_[slot] != kEmpty) slot = (slot + 1) & mask_;
+      keys_[slot] = keys[i];
+      ids_[slot] = ids[i];
+    }
+  }
   std::size_t hash(uint64_t key) const {
     return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
   }

@@ -15,16 +15,17 @@ namespace foothold::terrain_segmentation {
 /// RANSAC: the plane with most points within inlier_m among `candidates` (indices into points,
 /// evenly subsampled to sample_points), restricted to normals within max_tilt_deg of `axis`,
 /// refined by least squares on its inliers and oriented along `axis`. Deterministic (fixed
-/// seed). nullopt when no such plane has at least 3 inliers.
+/// seed), the same for any thread count. nullopt when no such plane has at least 3 inliers.
 std::optional<Plane> fit_dominant_plane(const std::vector<Eigen::Vector3f>& points,
                                         const std::vector<uint32_t>& candidates,
                                         const Eigen::Vector3f& axis, int iterations,
-                                        double inlier_m, double max_tilt_deg, int sample_points);
+                                        double inlier_m, double max_tilt_deg, int sample_points,
+                                        int threads = 1);
 
 /// "Up" for a cloud without a pose: the normal of its dominant plane near the cloud's z axis
 /// (the ground of a terrain scan), unit, with a positive z. nullopt when there is no plane.
 std::optional<Eigen::Vector3f> estimate_up(const std::vector<Eigen::Vector3f>& points,
-                                           const SegmentationOptions::Up& options);
+                                           const SegmentationOptions::Up& options, int threads = 1);
 
 struct GroundModel {
   std::optional<Plane> plane;         // nullopt: no ground found (or removal off)
@@ -36,6 +37,6 @@ struct GroundModel {
 /// ground plane among points within z5 +- band (or all points, Mode::kNoBand); marks its
 /// inliers. Mode::kOff marks nothing.
 GroundModel find_ground(const std::vector<Eigen::Vector3f>& points_A,
-                        const SegmentationOptions::Ground& options);
+                        const SegmentationOptions::Ground& options, int threads = 1);
 
 }  // namespace foothold::terrain_segmentation

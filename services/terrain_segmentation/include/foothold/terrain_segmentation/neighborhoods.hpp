@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "foothold/terrain_segmentation/options.hpp"
@@ -14,10 +15,10 @@ namespace foothold::terrain_segmentation {
 /// one of 8 rings of equal area).
 struct Neighborhoods {
   int stride = 0;
-  std::vector<uint32_t> index;   // point i's neighbours: index[i * stride + 0 .. count[i])
+  std::unique_ptr<uint32_t[]> index;  // point i's neighbours: index[i * stride + 0 .. count[i])
   std::vector<uint16_t> count;
 
-  const uint32_t* of(std::size_t i) const { return index.data() + i * static_cast<std::size_t>(stride); }
+  const uint32_t* of(std::size_t i) const { return index.get() + i * static_cast<std::size_t>(stride); }
   int size_of(std::size_t i) const { return count[i]; }
 };
 

@@ -79,6 +79,11 @@ struct SegmentationOptions {
     double max_plane_distance_m = 0.015;  // eps_d: neighbour to current plane estimate
     double max_angle_deg = 10.0;          // eps_a: neighbour normal to plane normal
     int min_points = 40;                  // smaller regions are discarded
+    /// Where LIDAR noise gives points of one face normals beyond eps_a, growing leaves that
+    /// face in one large region and many small fragments (60 per sweep on the simulated
+    /// courses): absorb a fragment into an adjacent larger region when its points lie within
+    /// eps_d of that region's plane.
+    bool absorb_fragments = true;
   } grow;
 
   /// Step 6: polygons.

@@ -26,8 +26,11 @@ class RegionGrower {
   /// each accepted point, nearest first, accepting a neighbour when it is within
   /// max_plane_distance_m of the current plane estimate and its normal within max_angle_deg
   /// of the plane's; the estimate is updated as points join. Only points with eligible[i]
-  /// take part. labels (resized to points.size()) gets each point's region index or
-  /// kLabelNone. Regions under min_points are discarded (their points stay unlabelled).
+  /// take part. Then (absorb_fragments) each region, largest first, takes in the adjacent
+  /// fragments (grown regions under an eighth of its size) whose points lie (nine in ten)
+  /// within max_plane_distance_m of its plane. labels (resized to points.size()) gets
+  /// each point's region index or kLabelNone. Regions under min_points are discarded (their
+  /// points stay unlabelled).
   std::vector<GrownRegion> grow(const std::vector<Eigen::Vector3f>& points,
                                 const std::vector<Eigen::Vector3f>& normals,
                                 const std::vector<float>& residual_m,
@@ -35,6 +38,8 @@ class RegionGrower {
                                 const Neighborhoods& neighbors, std::vector<int>* labels) const;
 
  private:
+  void absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                        std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
   SegmentationOptions::Grow options_;
 };
 

@@ -14,7 +14,7 @@ namespace foothold::terrain_segmentation {
 /// its hull in white, its rectangle in yellow with the X edge thicker, and its id. The image
 /// spans the points at max_side_px on the longer side. BGR, 8 bit.
 cv::Mat render_top_view(const SegmentationResult& result, int max_side_px = 1400);
-/// Writes render_top_view as an image (format from the extension); throws
+/// Writes render_top_view as a PNG (the path must end in .png); throws
 /// std::runtime_error "PATH: ..." on failure.
 void write_render(const std::string& path, const SegmentationResult& result);
 
