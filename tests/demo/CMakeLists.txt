@@ -7,3 +7,12 @@ add_test(NAME test_demo_walks_flat_course
 set_tests_properties(test_demo_walks_flat_course PROPERTIES
   TIMEOUT 420 RUN_SERIAL TRUE LABELS "e2e"
   ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
+
+# Stairs (15-20 cm rises on 30 cm treads, up to a landing and down again) at the thesis'
+# 4 s steps: the same constellation under procman, perception and planning all live.
+add_test(NAME test_demo_walks_stairs
+  COMMAND "${CMAKE_SOURCE_DIR}/scripts/demo" --terrain "${CMAKE_SOURCE_DIR}/config/terrain/stairs.yaml"
+          --timeout 300)
+set_tests_properties(test_demo_walks_stairs PROPERTIES
+  TIMEOUT 480 RUN_SERIAL TRUE LABELS "e2e"
+  ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
