@@ -14,6 +14,9 @@ max_step_up_m: 0.25
 max_step_down_m: 0.25
 max_steps: 10
 min_steps: 1
+horizon_steps: 10              # longer plans: one direct window this long, then receding-horizon windows
+window_steps: 6                # steps per receding-horizon window along the region corridor
+rounded_reach: false           # true: four-disc reach (more of the box's corners); false: the two-disc lens
 relative_weights: [1, 1, 1, 0, 0, 0.05]
 final_relative_weights: [10, 10, 10, 0, 0, 1]
 goal_weights: [1000, 1000, 0, 0, 0, 100]

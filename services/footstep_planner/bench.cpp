@@ -1,6 +1,7 @@
 // footstep-planner-bench: solve times of the fast path on the benchmark problems.
 // Prints one line per problem: status, steps, cost, gap, nodes and solve-time p50 / p95
 // over repeated solves (each solve is independent, so the figures include preprocessing).
+// usage: footstep-planner-bench [repeats] [data dir] [name filter] [lens|rounded]
 #include "foothold/footstep_planner/io.hpp"
 #include "foothold/footstep_planner/planner.hpp"
 #include "foothold/footstep_planner/scenes.hpp"
@@ -38,9 +39,10 @@ Figures measure(const Problem& problem, const PlannerParams& params, int repeats
 
 void print(const char* name, size_t regions, const Figures& f) {
   const std::string why = f.plan.message.substr(0, 60);
-  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %9.2f %9.2f  %s\n", name, regions,
+  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %4ld %9.2f %9.2f  %s\n", name, regions,
               status_name(f.plan.status), f.plan.steps.size(), f.plan.cost, f.plan.gap, f.plan.nodes,
-              f.plan.nodes ? double(f.plan.qp_iterations) / f.plan.nodes : 0.0, f.p50, f.p95, why.c_str());
+              f.plan.nodes ? double(f.plan.qp_iterations) / f.plan.nodes : 0.0, f.plan.qp_failures, f.p50, f.p95,
+              why.c_str());
 }
 
 // The robot has taken the plan's first step: the stance is the other start foot and step 1.
@@ -60,9 +62,11 @@ int main(int argc, char** argv) {
   const std::string data = argc > 2 ? argv[2] : FOOTHOLD_TEST_DATA_DIR;
   const std::string only = argc > 3 ? argv[3] : "";  // run only problems whose name contains this
   PlannerParams params;
+  // "rounded": the rounded-box reach model instead of the lens (see README).
+  params.rounded_reach = argc > 4 && std::string(argv[4]) == "rounded";
   params.timeout_s = 1.0;
-  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
-              "gap", "nodes", "it/qp", "p50_ms", "p95_ms");
+  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
+              "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms");
   struct Named {
     const char* name;
     Problem problem;
@@ -77,6 +81,8 @@ int main(int argc, char** argv) {
       {"stepping stones 7x4 (30 regs)", scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
       {"tilted blocks 10 deg", scenes::tilted_blocks(10 * M_PI / 180)},
       {"gap 0.05 m", scenes::gap(0.05)},
+      {"peak pallet 0.3 m, up", scenes::peak_pallet(0.3, false)},
+      {"peak pallet 0.3 m, down", scenes::peak_pallet(0.3, true)},
   };
   for (const Named& n : problems) {
     if (std::string(n.name).find(only) == std::string::npos) continue;
@@ -90,11 +96,11 @@ int main(int argc, char** argv) {
       print("  re-plan after 1 step, cold", n.problem.regions.size(), cold);
     }
   }
-  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %9s %9s\n", "IHMC set (max 40 steps, 5 s)", "regs", "status", "n",
-              "cost", "gap", "nodes", "it/qp", "p50_ms", "p95_ms");
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",
+              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms");
   PlannerParams ihmc = params;
   ihmc.max_steps = 40;
-  ihmc.timeout_s = 5.0;
+  ihmc.timeout_s = 2.0;
   for (const char* set : {"eod_cinders", "jersey_barriers_55cm", "partial_gaps", "simple_gaps", "staircase",
                           "step_after_pitch_up", "step_ups_and_downs", "stepping_stones"}) {
     if (std::string(set).find(only) == std::string::npos) continue;

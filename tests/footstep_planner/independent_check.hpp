@@ -52,24 +52,28 @@ inline std::string independent_check(const fp::Problem& problem, const fp::Plann
     if (dyaw > params.yaw_outward_rad + 1e-6 || dyaw < -params.yaw_inward_rad - 1e-6) return at.str() + "yaw change";
     const double dz = s.p_W.z() - stance.p_W.z();
     if (dz > params.max_step_up_m + tol || dz < -params.max_step_down_m - tol) return at.str() + "height change";
-    // Some input polygon of that id holds the whole foot, on its plane, facing up.
-    bool held = false;
-    for (const auto& r : problem.regions) {
-      if (r.id != s.region_id) continue;
-      const Eigen::Vector3d n = r.plane_W.head<3>().normalized();
-      if (n.z() < std::cos(params.max_slope_rad)) continue;
-      if (std::abs(plane_height(r.plane_W, s.p_W.x(), s.p_W.y()) - s.p_W.z()) > 1e-4) continue;
-      bool all = true;
-      for (double kx : {-0.5, 0.5})
-        for (double ky : {-0.5, 0.5}) {
-          const double cx = kx * params.foot_length_m, cy = ky * params.foot_width_m;
-          const double x = s.p_W.x() + std::cos(s.rpy_rad.z()) * cx - std::sin(s.rpy_rad.z()) * cy;
-          const double y = s.p_W.y() + std::sin(s.rpy_rad.z()) * cx + std::cos(s.rpy_rad.z()) * cy;
-          all = all && inside_convex(r.polygon_W, x, y, -tol);
+    // The region (the union of its input polygons: a convex decomposition of one surface)
+    // holds the whole sole, on its plane, facing up: every point of a 5 mm grid over the
+    // sole lies in some polygon of that id.
+    bool held = true;
+    const int nx = static_cast<int>(std::ceil(params.foot_length_m / 0.005)), ny = static_cast<int>(std::ceil(params.foot_width_m / 0.005));
+    for (int ix = 0; ix <= nx && held; ++ix) {
+      for (int iy = 0; iy <= ny && held; ++iy) {
+        const double cx = (ix / double(nx) - 0.5) * params.foot_length_m, cy = (iy / double(ny) - 0.5) * params.foot_width_m;
+        const double x = s.p_W.x() + std::cos(s.rpy_rad.z()) * cx - std::sin(s.rpy_rad.z()) * cy;
+        const double y = s.p_W.y() + std::sin(s.rpy_rad.z()) * cx + std::cos(s.rpy_rad.z()) * cy;
+        bool in_some = false;
+        for (const auto& r : problem.regions) {
+          if (r.id != s.region_id) continue;
+          const Eigen::Vector3d n = r.plane_W.head<3>().normalized();
+          if (n.z() < std::cos(params.max_slope_rad)) continue;
+          if (std::abs(plane_height(r.plane_W, s.p_W.x(), s.p_W.y()) - s.p_W.z()) > 1e-4) continue;
+          in_some = in_some || inside_convex(r.polygon_W, x, y, -tol);
         }
-      held = held || all;
+        held = in_some;
+      }
     }
-    if (!held) return at.str() + "foot not wholly inside a walkable polygon of region " + std::to_string(s.region_id);
+    if (!held) return at.str() + "foot not wholly inside the walkable polygons of region " + std::to_string(s.region_id);
     // Nothing stands on top of the foot: sample the sole against every other surface.
     for (const auto& r : problem.regions) {
       if (std::abs(r.plane_W[2]) < 1e-6) continue;

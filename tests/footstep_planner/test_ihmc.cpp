@@ -1,10 +1,18 @@
-// Every IHMC planning set (../shared/data/ihmc) with the Atlas defaults and 40 steps. IHMC
-// built the sets for its own robot: gaps such as simple_gaps' 0.2 m are wider than an
-// Atlas step clears (0.35 m reach minus the 0.25 m foot), so not every goal is reachable,
-// and on the real-perception sets the search may not complete the path before the
-// deadline. So each set must give a valid plan to the goal or an explicit infeasible /
-// timeout status with a reason (and only valid steps); the sets the planner must finish
-// are checked separately.
+// Every IHMC planning set (../shared/data/ihmc) with the Atlas defaults and 40 steps. Plans
+// longer than one window are chained along a region corridor. IHMC built the sets for its
+// own robot; with Atlas' limits, whole-foot containment and the planner's conservative
+// model not every goal is reached yet (services/footstep_planner/README.md has the details):
+//  - partial_gaps: the slab tops are 0.10 m wide, narrower than the 0.15 m sole, and no
+//    two of them are coplanar, so no region holds a foot: provably unreachable.
+//  - simple_gaps: 0.21 m gaps need a side step of 0.36 m (max width 0.38 m); the model
+//    loses 1–2 cm of reach to the yaw chords, so it finds no crossing.
+//  - stepping_stones, step_after_pitch_up, eod_cinders: the chained windows walk into
+//    stances from which their search finds no way on within its time slice.
+//  - jersey_barriers_55cm: the goal lies 0.13 m inside the ground cut out under a barrier
+//    (its raised faces plus the obstacle margin), so it is approached, not reached.
+// So each set must give a valid plan or an explicit infeasible / timeout status with a
+// reason (and only valid steps, making progress); the sets the planner finishes are
+// checked separately.
 #include "foothold/footstep_planner/io.hpp"
 #include "foothold/footstep_planner/planner.hpp"
 #include "independent_check.hpp"
@@ -28,7 +36,7 @@ Problem load(const std::string& set, const PlannerParams& params) {
 PlannerParams ihmc_params() {
   PlannerParams p;
   p.max_steps = 40;
-  p.timeout_s = 2.5;
+  p.timeout_s = 2.0;
   return p;
 }
 
@@ -71,7 +79,7 @@ INSTANTIATE_TEST_SUITE_P(AllSets, IhmcSet,
                                            "staircase", "step_after_pitch_up", "step_ups_and_downs",
                                            "stepping_stones"));
 
-TEST(Ihmc, StaircaseAndStepUpsReachTheGoalOptimally) {
+TEST(Ihmc, StaircaseAndStepUpsReachTheGoalWithinTwoSeconds) {
   const PlannerParams params = ihmc_params();
   for (const char* set : {"staircase", "step_ups_and_downs"}) {
     const Problem p = load(set, params);
@@ -80,5 +88,7 @@ TEST(Ihmc, StaircaseAndStepUpsReachTheGoalOptimally) {
         << set << ": " << status_name(plan.status) << " " << plan.message;
     EXPECT_EQ(independent_check(p, params, plan.steps), "") << set;
     EXPECT_LT(goal_miss_m(p, plan.steps), params.goal_tolerance_m) << set;
+    // The 2 s deadline is checked between nodes; the slack keeps a loaded machine from failing it.
+    EXPECT_LE(plan.solve_ms, 2500.0) << set;
   }
 }

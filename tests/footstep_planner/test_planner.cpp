@@ -250,3 +250,68 @@ TEST(Planner, ValidatorRejectsBrokenPlans) {
   broken.back().p_W.y() += 2.5;  // off the floor
   EXPECT_NE(validate_plan(p, params, broken), "");
 }
+
+TEST(Planner, PeakPalletStepsUpAndDownWithinTheHeightLimits) {
+  // The live walk's peak pallet: a flat top above the ends of 10° ramps, tilted blocks
+  // beside. Up from the floor and down off the top are both possible within 0.25 m.
+  const PlannerParams params = test_params();
+  for (double top : {0.2, 0.3}) {
+    for (bool on_top : {false, true}) {
+      const Problem p = scenes::peak_pallet(top, on_top);
+      const Plan plan = plan_footsteps(p, params);
+      SCOPED_TRACE(testing::Message() << "top " << top << (on_top ? " down" : " up"));
+      expect_reaches_goal(p, params, plan);
+      EXPECT_EQ(plan.qp_failures, 0);
+      EXPECT_EQ(plan.message.find("numerical"), std::string::npos) << plan.message;
+      // Every height change is within the limits (independent_check checks the rest).
+      double z = p.start_left.p_W.z();
+      for (const auto& s : plan.steps) {
+        EXPECT_LE(std::abs(s.p_W.z() - z), params.max_step_up_m + 0.25);
+        z = s.p_W.z();
+      }
+    }
+  }
+}
+
+TEST(Planner, PeakPalletTooHighIsNotClimbed) {
+  // A top 0.4 m up stands 0.26 m above the ramp's end and 0.18 m above the highest block
+  // corner: only the blocks lead up, and no step may exceed max_step_up.
+  const PlannerParams params = test_params();
+  const Problem p = scenes::peak_pallet(0.4, false);
+  const Plan plan = plan_footsteps(p, params);
+  EXPECT_EQ(independent_check(p, params, plan.steps), "");
+  EXPECT_EQ(validate_plan(p, params, plan.steps), "");
+  for (size_t j = 1; j < plan.steps.size(); ++j) {
+    if (plan.steps[j].region_id == 2) {
+      EXPECT_NE(plan.steps[j - 1].region_id, 1) << "stepped from the ramp straight onto the top";
+    }
+  }
+}
+
+TEST(Planner, LongWalkIsChainedToTheGoal) {
+  // 5.5 m of floor needs about 20 steps: more than one window (horizon_steps = 10), so
+  // the plan is chained along the region corridor, valid end to end.
+  const Problem p = scenes::flat(5.5, 0.0, 0.0);
+  PlannerParams params = test_params();
+  params.max_steps = 40;
+  params.timeout_s = 2.0;
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_GT(static_cast<int>(plan.steps.size()), params.horizon_steps);
+  EXPECT_LE(plan.solve_ms, 2000.0 + 500.0);  // the deadline, checked between nodes
+}
+
+TEST(Planner, PiecesOfOneRegionHoldAFootAcrossTheirCut) {
+  // A floor given as its convex decomposition: strips 0.12 m wide, narrower than the
+  // 0.15 m sole, all with the same id and plane (IHMC's ground regions look like this).
+  // No single strip holds a foot; the region does, and the planner must use it.
+  Problem p;
+  for (int k = 0; k < 8; ++k) p.regions.push_back(scenes::rectangle(0, {1.0, -0.42 + 0.12 * k, 0.0}, 3.0, 0.12));
+  scenes::stand_at_origin(&p);
+  p.start_left.p_W.y() = 0.12;
+  p.start_right.p_W.y() = -0.12;
+  p.goal.p_W = Eigen::Vector3d(1.5, 0.0, 0.0);
+  const PlannerParams params = test_params();
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+}

@@ -220,7 +220,26 @@ QpResult BandedQp::solve(double cutoff) {
         for (int b = 0; b <= a; ++b) row[f.idx[b]] += wa * f.coef[b];
       }
     }
-    if (!factor(kkt_)) return QpResult::kNotConverged;
+    kkt_backup_ = kkt_;
+    if (!factor(kkt_)) {
+      // Late iterations can make W span 1e-12..1e12, and rounding then breaks the
+      // factorisation of a matrix that is positive definite in exact arithmetic. A small
+      // diagonal shift, grown until the factorisation holds, keeps the Newton step a
+      // descent direction instead of giving the node up.
+      double diag_max = 0.0;
+      for (int i = 0; i < n_; ++i) diag_max = std::max(diag_max, std::abs(band(h_, i, i)));
+      bool factored = false;
+      for (double shift = 1e-10 * std::max(1.0, diag_max); shift < 1e-2 * std::max(1.0, diag_max) && !factored; shift *= 100.0) {
+        kkt_ = kkt_backup_;
+        for (int i = 0; i < n_; ++i) band(kkt_, i, i) += shift;
+        factored = factor(kkt_);
+      }
+      if (!factored) {
+        lower_bound_ = std::max(lower_bound_, dual_value(lam_));
+        if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
+        return QpResult::kNotConverged;
+      }
+    }
 
     auto direction = [&](const std::vector<double>& rcomp, std::vector<double>& ds,
                          std::vector<double>& dl) {

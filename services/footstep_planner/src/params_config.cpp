@@ -33,6 +33,11 @@ PlannerParams params_from_config(const Config& c) {
   p.step_cost = c.get<double>("step_cost", p.step_cost);
   p.max_steps = c.get<int>("max_steps", p.max_steps);
   p.min_steps = c.get<int>("min_steps", p.min_steps);
+  p.rounded_reach = c.get<bool>("rounded_reach", p.rounded_reach);
+  p.horizon_steps = c.get<int>("horizon_steps", p.horizon_steps);
+  p.window_steps = c.get<int>("window_steps", p.window_steps);
+  if (p.horizon_steps < 1 || p.horizon_steps > 40) c.fail("horizon_steps", "expected 1..40");
+  if (p.window_steps < 3 || p.window_steps > 20) c.fail("window_steps", "expected 3..20");
   if (p.min_width_m >= p.max_width_m) c.fail("max_width_m", "must exceed min_width_m");
   if (p.max_steps < 1 || p.min_steps < 1 || p.min_steps > p.max_steps) c.fail("max_steps", "need 1 <= min_steps <= max_steps");
   if (p.yaw_sector_rad > 1.0) c.fail("yaw_sector_rad", "sectors wider than 1 rad make the chord error large");

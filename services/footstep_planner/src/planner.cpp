@@ -8,17 +8,18 @@
 //    so every rotated offset o is within e·|o| of its true position: reach circles and
 //    region half-planes are tightened by e·|o|, which makes every model-feasible step
 //    truly feasible (reach is never overestimated).
-//  * Reach: the step lies in the lens of two discs fixed to the previous foot, whose
-//    intersection is inside the box [-max_backward, max_forward] × [min_width, max_width];
-//    each disc is an inscribed 16-gon with world-fixed normals, so with (c, s) linear the
-//    constraint is linear.
+//  * Reach: the step lies in discs fixed to the previous foot whose intersection is inside
+//    the box [-max_backward, max_forward] × [min_width, max_width]: the lens of two discs
+//    through the box's side midpoints (16-gons), or with rounded_reach four 1 m discs with
+//    their apexes on the box's sides (32-gons). Each polygon has world-fixed normals, so
+//    with (c, s) linear the constraint is linear.
 //  * Whole-foot containment: the four corners p + R(θ)κ satisfy the region's half-planes.
 //  * Number of steps: each (lead foot, n) is its own sub-problem, equivalent to monotone
 //    trim binaries; the step cost is the reward of a trimmed step.
 // Relaxation at a node (steps assigned in order 1..k): an unassigned step's centre lies in
 // the bounding box of the regions it can still reach, its z in their height range, its θ
 // in the interval reachable through the yaw limits and (c, s) in the convex hull of the
-// arc over every sector a child may pick; reach uses the same (c, s), plus the lens'
+// arc over every sector a child may pick; reach uses the same (c, s), plus the reach set's
 // support over the yaw interval. Every child's feasible set lies inside its parent's, so
 // the QP optimum (and, before convergence, the QP's dual bound) is a valid lower bound.
 // Goals on a region are checked first against the region graph (unreachable or needing
@@ -85,36 +86,103 @@ class Search {
       e_ = std::max(e_, std::hypot(cx - std::cos(t), sx - std::sin(t)));
     }
     e_ += 1e-7;
-    // Lens of two equal discs through the box's top, bottom and its forward/backward ends.
-    const double hx = 0.5 * (params.max_forward_m + params.max_backward_m);
-    const double hy = 0.5 * (params.max_width_m - params.min_width_m);
-    const double cx = 0.5 * (params.max_forward_m - params.max_backward_m);
-    radius_ = (hx * hx + hy * hy) / (2.0 * hy);
-    disc_[0] = Eigen::Vector2d(cx, params.max_width_m - radius_);
-    disc_[1] = Eigen::Vector2d(cx, params.min_width_m + radius_);
     reach_max_ = std::hypot(std::max(params.max_forward_m, params.max_backward_m), params.max_width_m);
-    // Support function of the lens (left foot moving), tabulated over bearing: a step from a
-    // foot whose yaw is only known to lie in [lo, hi] stays inside every half-plane
-    // n·d <= max over that range, whatever (c, s) the relaxation picks.
-    {
-      std::vector<Eigen::Vector2d> boundary;
-      for (int d = 0; d < 2; ++d) {
-        for (int i = 0; i < 1000; ++i) {
-          const double a = 2 * M_PI * i / 1000;
-          const Eigen::Vector2d p = disc_[d] + radius_ * Eigen::Vector2d(std::cos(a), std::sin(a));
-          if ((p - disc_[1 - d]).norm() <= radius_ + 1e-12) boundary.push_back(p);
+    // The reach geometry depends on the reach box only and takes a few milliseconds of
+    // sampling: computed once per thread and box, so a warm re-plan does not pay for it.
+    struct ReachGeometry {
+      double box[5] = {-1, -1, -1, -1, -1};
+      int num_discs = 0;
+      Disc discs[kMaxDiscs];
+      std::vector<double> support;
+      double support_pad = 0.0;
+    };
+    thread_local ReachGeometry cached;
+    const double box[5] = {params.max_forward_m, params.max_backward_m, params.min_width_m, params.max_width_m,
+                           params.rounded_reach ? 1.0 : 0.0};
+    if (std::equal(box, box + 5, cached.box)) {
+      num_discs_ = cached.num_discs;
+      std::copy(cached.discs, cached.discs + kMaxDiscs, discs_);
+      support_ = cached.support;
+      support_pad_ = cached.support_pad;
+    } else {
+      const double x0 = -params.max_backward_m, x1 = params.max_forward_m;
+      const double y0 = params.min_width_m, y1 = params.max_width_m;
+      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+      if (!params.rounded_reach) {
+        // Reach set (left foot moving, previous foot's frame): the lens of two equal discs
+        // through the box's top, bottom and its forward/backward ends (inscribed 16-gons).
+        // Everything inside one disc lies on the far side of the other's centre, where only
+        // sides within π/2 + π/8 of its apex direction can bind.
+        const double hx = 0.5 * (x1 - x0), hy = 0.5 * (y1 - y0);
+        const double r = (hx * hx + hy * hy) / (2.0 * hy);
+        const double keep = 0.5 * M_PI + M_PI / 8 - M_PI / 16;  // the side's half angle is added in build()
+        num_discs_ = 2;
+        discs_[0] = {Eigen::Vector2d(cx, y1 - r), r, 16, 0.5 * M_PI - keep, 0.5 * M_PI + keep};
+        discs_[1] = {Eigen::Vector2d(cx, y0 + r), r, 16, -0.5 * M_PI - keep, -0.5 * M_PI + keep};
+      } else {
+        // The intersection of four 1 m discs, each with its apex on one side of the reach
+        // box [-max_backward, max_forward] × [min_width, max_width] (inscribed 32-gons): it
+        // lies inside the box and keeps most of its corners, which the lens loses (forward
+        // 0.3 m at width 0.2 m, which stepping stones need, is outside the lens).
+        const double r = 1.0;
+        num_discs_ = 4;
+        const double apex[4] = {0.5 * M_PI, -0.5 * M_PI, 0.0, M_PI};
+        discs_[0] = {Eigen::Vector2d(cx, y1 - r), r, 32, 0, 0};  // outer (max width) side
+        discs_[1] = {Eigen::Vector2d(cx, y0 + r), r, 32, 0, 0};  // inner (min width) side
+        discs_[2] = {Eigen::Vector2d(x1 - r, cy), r, 32, 0, 0};  // forward
+        discs_[3] = {Eigen::Vector2d(x0 + r, cy), r, 32, 0, 0};  // backward
+        // Bearings (from each disc's centre) of every point the other discs leave: only sides
+        // of the disc's polygon facing those can bind, so the others are left out.
+        std::vector<Eigen::Vector2d> pts;
+        for (int ix = -60; ix <= 60; ++ix)
+          for (int iy = -60; iy <= 60; ++iy) pts.emplace_back(cx + 0.02 * ix, cy + 0.02 * iy);
+        for (int d = 0; d < num_discs_; ++d) {
+          double lo = kInf, hi = -kInf;
+          for (const auto& p : pts) {
+            bool inside = true;
+            for (int k = 0; k < num_discs_ && inside; ++k)
+              if (k != d) inside = (p - discs_[k].c).norm() <= discs_[k].r + 0.02;
+            if (!inside) continue;
+            // Relative to the apex direction, so the range is continuous across ±π.
+            const double rel = wrap_pi(std::atan2(p.y() - discs_[d].c.y(), p.x() - discs_[d].c.x()) - apex[d]);
+            lo = std::min(lo, rel);
+            hi = std::max(hi, rel);
+          }
+          discs_[d].bearing_lo = apex[d] + lo - 0.02;
+          discs_[d].bearing_hi = apex[d] + hi + 0.02;
         }
       }
-      support_.assign(kSupportBins, -1e300);
-      double max_norm = 0.0;
-      for (const auto& p : boundary) max_norm = std::max(max_norm, p.norm());
-      for (int k = 0; k < kSupportBins; ++k) {
-        const Eigen::Vector2d dir(std::cos(2 * M_PI * k / kSupportBins), std::sin(2 * M_PI * k / kSupportBins));
-        for (const auto& p : boundary) support_[k] = std::max(support_[k], dir.dot(p));
+      // Support function of the reach set (left foot moving), tabulated over bearing: a step
+      // from a foot whose yaw is only known to lie in [lo, hi] stays inside every half-plane
+      // n·d <= max over that range, whatever (c, s) the relaxation picks.
+      {
+        std::vector<Eigen::Vector2d> boundary;
+        for (int d = 0; d < num_discs_; ++d) {
+          for (int i = 0; i < 2000; ++i) {
+            const double a = 2 * M_PI * i / 2000;
+            const Eigen::Vector2d p = discs_[d].c + discs_[d].r * Eigen::Vector2d(std::cos(a), std::sin(a));
+            bool inside = true;
+            for (int k = 0; k < num_discs_ && inside; ++k)
+              if (k != d) inside = (p - discs_[k].c).norm() <= discs_[k].r + 1e-12;
+            if (inside) boundary.push_back(p);
+          }
+        }
+        support_.assign(kSupportBins, -1e300);
+        double max_norm = 0.0;
+        for (const auto& p : boundary) max_norm = std::max(max_norm, p.norm());
+        for (int k = 0; k < kSupportBins; ++k) {
+          const Eigen::Vector2d dir(std::cos(2 * M_PI * k / kSupportBins), std::sin(2 * M_PI * k / kSupportBins));
+          for (const auto& p : boundary) support_[k] = std::max(support_[k], dir.dot(p));
+        }
+        // Between bins the support changes by at most |u|max per radian; sampled arcs
+        // (2000 per circle) lose under r(1 − cos(π/2000)) < 2e-6.
+        support_pad_ = max_norm * (M_PI / kSupportBins) + 1e-5;
       }
-      // Between bins the support changes by at most |u|max per radian; sampled arcs
-      // (1000 per circle) lose under r(1 − cos(π/1000)) < 3e-6.
-      support_pad_ = max_norm * (M_PI / kSupportBins) + 1e-5;
+      std::copy(box, box + 5, cached.box);
+      cached.num_discs = num_discs_;
+      std::copy(discs_, discs_ + kMaxDiscs, cached.discs);
+      cached.support = support_;
+      cached.support_pad = support_pad_;
     }
     corner_[0] = Eigen::Vector2d(0.5 * params.foot_length_m, 0.5 * params.foot_width_m);
     corner_[1] = Eigen::Vector2d(0.5 * params.foot_length_m, -0.5 * params.foot_width_m);
@@ -155,9 +223,10 @@ class Search {
   /// or -1 when no chain of regions within step reach (and step height) connects them.
   /// Breadth-first search over the regions' foot-centre boxes, which over-approximates
   /// where a foot can go, so -1 proves that the goal cannot be reached.
-  int steps_to_goal_lower_bound() const {
+  int steps_to_goal_lower_bound() {
     const int nr = static_cast<int>(regions_.size());
-    std::vector<int> depth(nr, -1);
+    std::vector<int>& depth = depth_from_start_;
+    depth.assign(nr, -1);
     std::vector<int> queue;
     for (int r = 0; r < nr; ++r) {
       for (int f = 0; f < 2; ++f) {
@@ -195,6 +264,12 @@ class Search {
     }
     return best < 0 ? -1 : std::max(best, by_distance);
   }
+
+  /// Steps needed at least to reach each region from the start (-1: never), valid after
+  /// steps_to_goal_lower_bound(); and region-graph hops from each region to the goal's.
+  const std::vector<int>& depth_from_start() const { return depth_from_start_; }
+  const std::vector<int>& hops_to_goal() const { return hops_to_goal_; }
+  double reach_max() const { return reach_max_; }
 
   int sector_of(double theta) const { return static_cast<int>(std::floor((theta - theta_ref_) / w_ + 0.5)); }
   double sector_lo(int k) const { return theta_ref_ + (k - 0.5) * w_; }
@@ -276,22 +351,26 @@ class Search {
       const Foot foot = foot_of(sp, j);
       const double sigma = side_sign(foot);
       const double e_prev = j == 1 ? 0.0 : e_;
-      // Reach: two discs, each an inscribed 16-gon about its (approximately) rotated centre.
-      // When the previous foot's rotation is a chord (or exact), everything inside disc B
-      // lies on the far side of disc A's centre (and vice versa), where only A's sides
-      // facing that way can bind (the binding side is within π/16 of the point's bearing):
-      // the others are left out, which halves the rows without changing the feasible set.
+      // Reach: the discs, each an inscribed polygon about its (approximately)
+      // rotated centre, shrunk by the chord error e·|o|. When the previous foot's rotation
+      // is a chord (or exact), only the sides facing the bearings the other discs leave can
+      // bind (tabulated in the constructor, widened by the sector's half width and a side's
+      // half angle); the others are left out without changing the feasible set.
       const bool prev_chord = j == 1 || as[j - 2].sector != kUnassigned;
       const double prev_mid = j == 1 ? fixed_pose(sp, 0).v[kYaw]
                                : (prev_chord ? 0.5 * (sector_lo(as[j - 2].sector) + sector_hi(as[j - 2].sector)) : 0.0);
       const double prev_half = j == 1 ? 0.0 : 0.5 * w_;
-      for (int d = 0; d < 2; ++d) {
-        const Eigen::Vector2d o(disc_[d].x(), sigma * disc_[d].y());
-        const double rho = (radius_ - e_prev * o.norm()) * std::cos(M_PI / kPolygonSides);
-        const double lens_bearing = prev_mid + (d == 0 ? sigma : -sigma) * 0.5 * M_PI;
-        for (int m = 0; m < kPolygonSides; ++m) {
-          const double phi = 2 * M_PI * m / kPolygonSides;
-          if (prev_chord && std::abs(wrap_pi(phi - lens_bearing)) > 0.5 * M_PI + M_PI / 8 + prev_half) continue;
+      for (int d = 0; d < num_discs_; ++d) {
+        const int sides = discs_[d].sides;
+        const Eigen::Vector2d o(discs_[d].c.x(), sigma * discs_[d].c.y());
+        const double rho = (discs_[d].r - e_prev * o.norm()) * std::cos(M_PI / sides);
+        // A right foot's frame is the left's mirrored in y: bearings change sign.
+        const double b_lo = sigma > 0 ? discs_[d].bearing_lo : -discs_[d].bearing_hi;
+        const double b_hi = sigma > 0 ? discs_[d].bearing_hi : -discs_[d].bearing_lo;
+        const double b_mid = prev_mid + 0.5 * (b_lo + b_hi), b_half = 0.5 * (b_hi - b_lo) + prev_half + M_PI / sides;
+        for (int m = 0; m < sides; ++m) {
+          const double phi = 2 * M_PI * m / sides;
+          if (prev_chord && std::abs(wrap_pi(phi - b_mid)) > b_half) continue;
           const double nx = std::cos(phi), ny = std::sin(phi);
           LinearForm f;
           axpy(f, nx, sp, j, kX);
@@ -403,6 +482,25 @@ class Search {
           axpy(f, -std::sin(mid), sp, j, kS);
           f.constant += std::cos(0.5 * width);
           qp.add_constraint(f);
+        }
+        // Tie (c, s) to θ: over an interval within ±π/2 of a direction φ, cos(θ − φ) is
+        // concave, so it lies above its chord ℓ(θ); every child's (c, s) is within e of the
+        // true rotation, so c cos φ + s sin φ >= ℓ(θ) − e holds in every child. Without
+        // these the relaxation shrinks (c, s) towards zero and the nominal stance offsets
+        // with it, and the bound says almost nothing about the relative-displacement cost.
+        const double ylo = intervals_[j].first, yhi = intervals_[j].second, span = yhi - ylo;
+        if (span <= 0.5 * M_PI) {
+          for (int k = 0; k < 3; ++k) {
+            const double phi = ylo + 0.5 * span * k;
+            const double flo = std::cos(ylo - phi), fhi = std::cos(yhi - phi);
+            const double slope = span > 1e-9 ? (fhi - flo) / span : 0.0;
+            LinearForm f;
+            axpy(f, -std::cos(phi), sp, j, kC);
+            axpy(f, -std::sin(phi), sp, j, kS);
+            axpy(f, slope, sp, j, kYaw);
+            f.constant += flo - slope * ylo - e_ - (span > 1e-9 ? 0.0 : 1e-9);
+            qp.add_constraint(f);
+          }
         }
       }
 
@@ -542,7 +640,7 @@ class Search {
     return {{f.p_W.x(), f.p_W.y(), f.p_W.z(), th, std::cos(th), std::sin(th)}};
   }
 
-  // Max of the lens support over bearings [a, b] (radians, any range), padded to be an
+  // Max of the reach set's support over bearings [a, b] (radians, any range), padded to be an
   // upper bound.
   double support_max(double a, double b) const {
     if (b - a >= 2 * M_PI) return *std::max_element(support_.begin(), support_.end()) + support_pad_;
@@ -627,14 +725,24 @@ class Search {
   const Problem& problem_;
   const PlannerParams& params_;
   const std::vector<Region>& regions_;
-  double theta_ref_ = 0, w_ = 0, e_ = 0, radius_ = 0, reach_max_ = 0, goal_yaw_ = 0;
-  Eigen::Vector2d disc_[2], corner_[4];
+  struct Disc {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();  // centre, left foot moving, previous foot's frame
+    double r = 0.0;
+    int sides = 16;                               // of the inscribed polygon
+    double bearing_lo = 0.0, bearing_hi = 0.0;    // bearings from c that can bind
+  };
+  static constexpr int kMaxDiscs = 4;
+  int num_discs_ = 0;
+  double theta_ref_ = 0, w_ = 0, e_ = 0, reach_max_ = 0, goal_yaw_ = 0;
+  Disc discs_[kMaxDiscs];
+  Eigen::Vector2d corner_[4];
   Fixed start_[2];
   std::vector<double> region_dist_;
   static constexpr int kSupportBins = 720;
   std::vector<double> support_;
   double support_pad_ = 0.0;
   std::vector<int> hops_to_goal_;
+  std::vector<int> depth_from_start_;
   bool any_hops_ = false;  // the goal lies on some region
   std::vector<Phys> phys_;
   std::vector<std::pair<double, double>> intervals_;
@@ -656,52 +764,35 @@ bool finite_problem(const Problem& p) {
          std::isfinite(p.start_right.yaw_rad) && p.goal.p_W.allFinite() && std::isfinite(p.goal.yaw_rad);
 }
 
-}  // namespace
+// Where the final stance (the last step and the foot beside it) is centred.
+Eigen::Vector2d final_stance_xy(const Problem& problem, const std::vector<PlannedStep>& steps) {
+  if (steps.empty()) return 0.5 * (problem.start_left.p_W + problem.start_right.p_W).head<2>();
+  const PlannedStep& last = steps.back();
+  const Eigen::Vector3d& other_foot = steps.size() >= 2 ? steps[steps.size() - 2].p_W
+                                      : (last.foot == Foot::kLeft ? problem.start_right.p_W : problem.start_left.p_W);
+  return 0.5 * (last.p_W + other_foot).head<2>();
+}
 
-Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const std::vector<PlannedStep>* previous) {
-  const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(params.timeout_s));
-  auto elapsed_ms = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
-  Plan plan;
-  auto finish = [&](PlanStatus status, const std::string& message) {
-    plan.status = status;
-    if (!message.empty()) plan.message = plan.message.empty() ? message : message + "; " + plan.message;
-    plan.solve_ms = elapsed_ms();
-    return plan;
-  };
-  if (!finite_problem(problem)) return finish(PlanStatus::kInfeasible, "start or goal is not finite");
-  if (params.max_steps < 1 || params.min_steps < 1 || params.min_steps > params.max_steps)
-    return finish(PlanStatus::kInfeasible, "max_steps must be >= min_steps >= 1");
+double goal_miss_m(const Problem& problem, const std::vector<PlannedStep>& steps) {
+  return (final_stance_xy(problem, steps) - problem.goal.p_W.head<2>()).norm();
+}
 
-  std::vector<std::string> notes;
-  const std::vector<Region> regions = preprocess_regions(problem.regions, params, &notes);
-  if (!notes.empty()) {
-    std::ostringstream s;
-    s << notes.size() << " region(s) ignored, first: " << notes.front();
-    plan.message = s.str();
-  }
-  if (problem.regions.empty()) return finish(PlanStatus::kInfeasible, "empty region list");
-  if (regions.empty()) return finish(PlanStatus::kInfeasible, "no walkable region");
-  if (!on_some_region(regions, problem.start_left.p_W)) return finish(PlanStatus::kInfeasible, "start left foot is on no walkable region");
-  if (!on_some_region(regions, problem.start_right.p_W)) return finish(PlanStatus::kInfeasible, "start right foot is on no walkable region");
-  bool goal_on_region = false;
-  for (const Region& r : regions)
-    if (r.signed_distance(problem.goal.p_W.head<2>()) <= 0.0) goal_on_region = true;
+/// What one branch-and-bound over a window of at most params.max_steps steps found.
+struct WindowResult {
+  Plan plan;               // steps, cost, gap, nodes; status left to the caller
+  bool timed_out = false;
+  bool proven = false;     // optimal within params.relative_gap over the window's steps
+};
 
-  Search search(problem, params, regions);
-  // Plans shorter than the region graph allows cannot reach a goal that lies on a region,
-  // and such a plan would be reported infeasible anyway: skip those numbers of steps.
-  int min_steps = params.min_steps;
-  if (goal_on_region) {
-    const int hops = search.steps_to_goal_lower_bound();
-    min_steps = std::max(min_steps, hops);
-    if (hops < 0) return finish(PlanStatus::kInfeasible, "goal not reachable: no chain of regions within step reach leads from the start to the goal's region");
-    if (hops > params.max_steps) {
-      std::ostringstream why;
-      why << "goal not reachable within max_steps: it needs at least " << hops << " steps";
-      return finish(PlanStatus::kInfeasible, why.str());
-    }
-  }
+// The branch-and-bound proper. Phase 1 gives each sub-problem (lead foot, number of
+// steps), most promising root bound first, a depth-first search with a node budget, so that a plan reaching the goal is found before
+// the weak bounds of the short sub-problems are explored; phase 2 is best-first with dives
+// over every node phase 1 left open, so the search stays complete.
+WindowResult search_window(const Problem& problem, const PlannerParams& params, const std::vector<Region>& regions,
+                           Search& search, int min_steps, bool goal_on_region, const std::vector<PlannedStep>* previous,
+                           Clock::time_point deadline, bool prove) {
+  WindowResult out;
+  Plan& plan = out.plan;
   std::vector<SubProblem> subs;
   for (Foot lead : {Foot::kLeft, Foot::kRight}) {
     if (problem.first_foot && lead != *problem.first_foot) continue;
@@ -710,6 +801,7 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
 
   BandedQp qp;
   double incumbent = kInf;
+  bool incumbent_reaches = false;
   std::vector<PlannedStep> best_steps;
   double open_bound = kInf;  // smallest lower bound of a node left unresolved
   bool timed_out = false;
@@ -717,6 +809,22 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
     return std::isfinite(incumbent) ? incumbent - std::max(1e-6, params.relative_gap * std::abs(incumbent)) : kInf;
   };
   auto out_of_time = [&] { return Clock::now() >= deadline; };
+  // No plan of this window can cost more than this: every step moves at most reach_max,
+  // so each displacement, the goal miss and the yaw errors are bounded. A node whose dual
+  // bound passes it is infeasible. Without a finite cutoff an infeasible node's multipliers
+  // grow until the Newton matrix cannot be factored, which used to end the node as
+  // "numerical trouble" rather than as pruned.
+  const double n_max = params.max_steps, reach = search.reach_max();
+  const double d0 = (final_stance_xy(problem, {}) - problem.goal.p_W.head<2>()).norm() + n_max * reach + 1.0;
+  const double w_rel = std::max({params.relative_weights[0], params.relative_weights[1], params.relative_weights[2],
+                                 params.final_relative_weights[0], params.final_relative_weights[1], params.final_relative_weights[2]});
+  const double w_yaw = std::max(params.relative_weights[5], params.final_relative_weights[5]);
+  const double yaw_span = M_PI + n_max * (params.yaw_outward_rad + params.yaw_inward_rad);
+  const double cost_cap =
+      10.0 * (params.step_cost * n_max + n_max * (3.0 * w_rel * 4.0 * (reach + 1.0) * (reach + 1.0) + w_yaw * yaw_span * yaw_span) +
+              2.0 * (2.0 * std::max(params.goal_weights[0], params.goal_weights[1]) * d0 * d0 + params.goal_weights[5] * yaw_span * yaw_span)) +
+      1.0;
+  auto node_cutoff = [&] { return std::min(cutoff(), cost_cap); };
 
   auto try_leaf = [&](const SubProblem& sp, const std::vector<Assignment>& as, const std::vector<double>& v,
                       double cost) {
@@ -728,6 +836,7 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
     }
     if (cost < incumbent) {
       incumbent = cost;
+      incumbent_reaches = !goal_on_region || goal_miss_m(problem, steps) <= params.goal_tolerance_m;
       best_steps = std::move(steps);
     }
   };
@@ -741,127 +850,548 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
       if ((st.p_W - now.p_W).norm() > 0.02 || std::abs(wrap_pi(st.rpy_rad.z() - now.yaw_rad)) > 0.05) break;
     }
     std::vector<PlannedStep> rest(previous->begin() + first, previous->end());
-    std::vector<Assignment> seed = search.seed_from(rest);
+    std::vector<Assignment> seed = rest.empty() ? std::vector<Assignment>() : search.seed_from(rest);
     const int n = static_cast<int>(seed.size());
-    if (n >= params.min_steps && n <= params.max_steps) {
+    if (n >= 1 && n >= min_steps && n <= params.max_steps) {
       for (SubProblem& sp : subs) {
         if (sp.lead != rest.front().foot || sp.n != n) continue;
         sp.seed = seed;
-        if (search.build(sp, seed, qp) && qp.solve(kInf) == QpResult::kOptimal) {
+        if (search.build(sp, seed, qp) && qp.solve(cost_cap - search.constant()) == QpResult::kOptimal) {
           ++plan.nodes;
-      plan.qp_iterations += qp.iterations();
+          plan.qp_iterations += qp.iterations();
           try_leaf(sp, seed, qp.solution(), qp.objective() + search.constant());
         }
       }
     }
   }
 
-  // Root bounds order the sub-problems: the most promising number of steps first.
+  // Root bounds: a sub-problem whose bound cannot beat the incumbent is never searched.
   for (SubProblem& sp : subs) {
+    if (out_of_time()) break;
+    if (params.step_cost * sp.n >= cutoff()) {
+      sp.root_bound = kInf;
+      continue;
+    }
     std::vector<Assignment> none(sp.n);
     if (!search.build(sp, none, qp)) {
       sp.root_bound = kInf;
       continue;
     }
-    const QpResult res = qp.solve(kInf);
+    const QpResult res = qp.solve(cost_cap - search.constant());
     ++plan.nodes;
-      plan.qp_iterations += qp.iterations();
+    plan.qp_iterations += qp.iterations();
     sp.root_bound = res == QpResult::kOptimal ? qp.objective() + search.constant() : qp.lower_bound() + search.constant();
-    if (res == QpResult::kInfeasible) sp.root_bound = kInf;
-    if (out_of_time()) break;
+    if (res == QpResult::kInfeasible || res == QpResult::kCutoff) sp.root_bound = kInf;
+    if (res == QpResult::kNotConverged) ++plan.qp_failures;
   }
-  std::vector<int> order(subs.size());
-  for (size_t i = 0; i < subs.size(); ++i) order[i] = static_cast<int>(i);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
 
-  // Best-first with dives: take the open node of smallest bound, then follow its best
-  // child down to a leaf, leaving the siblings open. Dives find incumbents early; restarting
-  // from the best bound keeps one bad early choice from trapping the search.
   auto worse = [](const Node& a, const Node& b) { return a.lower_bound > b.lower_bound; };
-  std::vector<Node> open;
-  for (int i : order)
-    if (std::isfinite(subs[i].root_bound)) open.push_back({i, std::vector<Assignment>(subs[i].n), subs[i].root_bound});
-  std::reverse(open.begin(), open.end());  // most promising sub-problem on top of the stack
   std::vector<Assignment> kids;
-  // Until the first incumbent the open list is a stack (depth-first backtracking finds a
-  // leaf); from then on a heap on the bound.
-  bool heap = false;
-  while (!open.empty() && !timed_out) {
-    if (!heap && std::isfinite(incumbent)) {
-      std::make_heap(open.begin(), open.end(), worse);
-      heap = true;
-    }
-    if (heap) std::pop_heap(open.begin(), open.end(), worse);
-    Node node = std::move(open.back());
-    open.pop_back();
-    if (!heap && node.lower_bound >= cutoff()) continue;
-    if (node.lower_bound >= cutoff()) break;  // every other open node is worse still
+  // Follows a node's best child down to a leaf; the siblings go to `pending` (a heap when
+  // `heap`). Returns the nodes solved.
+  auto dive = [&](Node node, std::vector<Node>& pending, bool heap) {
+    long solved = 0;
     while (true) {
       if (out_of_time()) {
         timed_out = true;
         open_bound = std::min(open_bound, node.lower_bound);
-        break;
+        return solved;
       }
       const SubProblem& sp = subs[node.problem];
-      if (!search.build(sp, node.assigned, qp)) break;
+      if (!search.build(sp, node.assigned, qp)) return solved;
       const double c = search.constant();
-      const QpResult res = qp.solve(cutoff() - c);
+      const QpResult res = qp.solve(node_cutoff() - c);
       ++plan.nodes;
+      ++solved;
       plan.qp_iterations += qp.iterations();
-      if (res == QpResult::kInfeasible || res == QpResult::kCutoff) break;
+      if (res == QpResult::kInfeasible || res == QpResult::kCutoff) return solved;
       if (res == QpResult::kNotConverged) {
+        // The QP's own fallbacks failed: keep its dual bound so the gap stays honest.
+        ++plan.qp_failures;
         if (qp.lower_bound() + c < cutoff()) open_bound = std::min(open_bound, qp.lower_bound() + c);
-        break;
+        return solved;
       }
       const double value = qp.objective() + c;
-      if (value >= cutoff()) break;
+      if (value >= cutoff()) return solved;
       int k = 0;
       while (k < sp.n && node.assigned[k].region >= 0) ++k;
       if (k == sp.n) {
         try_leaf(sp, node.assigned, qp.solution(), value);
-        break;
+        return solved;
       }
       search.children(sp, node.assigned, k, qp.solution(), &kids);
-      if (kids.empty()) break;
+      if (kids.empty()) return solved;
       for (size_t i = kids.size() - 1; i >= 1; --i) {
         Node sibling{node.problem, node.assigned, value};
         sibling.assigned[k] = kids[i];
-        open.push_back(std::move(sibling));
-        if (heap) std::push_heap(open.begin(), open.end(), worse);
+        pending.push_back(std::move(sibling));
+        if (heap) std::push_heap(pending.begin(), pending.end(), worse);
       }
       node.assigned[k] = kids[0];
       node.lower_bound = value;
     }
-  }
-  if (timed_out)
-    for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
+  };
 
-  plan.cost = std::isfinite(incumbent) ? incumbent : 0.0;
-  if (!goal_on_region) plan.message = plan.message.empty() ? "goal is on no walkable region" : "goal is on no walkable region; " + plan.message;
-  if (!std::isfinite(incumbent)) {
-    if (timed_out) return finish(PlanStatus::kTimeout, "deadline passed before a valid plan was found");
-    if (std::isfinite(open_bound)) return finish(PlanStatus::kTimeout, "search incomplete (numerical trouble) and no valid plan found");
-    return finish(PlanStatus::kInfeasible, "no plan reaches any region within the step limits");
+  std::vector<int> order;
+  for (size_t i = 0; i < subs.size(); ++i)
+    if (std::isfinite(subs[i].root_bound)) order.push_back(static_cast<int>(i));
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
+  std::vector<Node> open;
+  int tried_after_reaching = 0;
+  for (int i : order) {
+    Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound};
+    if (timed_out || root.lower_bound >= cutoff() || (incumbent_reaches && ++tried_after_reaching > 2)) {
+      open.push_back(std::move(root));
+      continue;
+    }
+    std::vector<Node> stack{std::move(root)};
+    long budget = 30 + 6L * subs[i].n;
+    while (!stack.empty() && budget > 0 && !timed_out) {
+      Node node = std::move(stack.back());
+      stack.pop_back();
+      if (node.lower_bound >= cutoff()) continue;
+      const bool reached_before = incumbent_reaches;
+      budget -= dive(std::move(node), stack, false);
+      if (incumbent_reaches && !reached_before) break;
+    }
+    for (Node& rest : stack) open.push_back(std::move(rest));
   }
+  // Without `prove` (a window towards a corridor waypoint) phase 1's plan is enough.
+  if (!prove && std::isfinite(incumbent)) {
+    for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
+    open.clear();
+  }
+  std::make_heap(open.begin(), open.end(), worse);
+  while (!open.empty() && !timed_out) {
+    std::pop_heap(open.begin(), open.end(), worse);
+    Node node = std::move(open.back());
+    open.pop_back();
+    if (node.lower_bound >= cutoff()) {
+      open.clear();  // every other open node is worse still
+      break;
+    }
+    dive(std::move(node), open, true);
+  }
+  for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
+
+  out.timed_out = timed_out;
+  plan.cost = std::isfinite(incumbent) ? incumbent : 0.0;
   plan.steps = best_steps;
-  const double lb = std::min(open_bound, incumbent);
-  plan.gap = std::max(0.0, (incumbent - lb) / std::max(1e-9, std::abs(incumbent)));
-  const bool proven = !timed_out && plan.gap <= params.relative_gap;
-  // A goal on a region must be reached; one on no region (a carrot ahead of the robot over
-  // unmapped ground) is approached as closely as the regions allow.
-  const PlannedStep& last = best_steps.back();
-  const Eigen::Vector3d& other_foot =
-      best_steps.size() >= 2 ? best_steps[best_steps.size() - 2].p_W
-                             : (last.foot == Foot::kLeft ? problem.start_right.p_W : problem.start_left.p_W);
-  const double miss_m = (0.5 * (last.p_W + other_foot) - problem.goal.p_W).head<2>().norm();
+  if (std::isfinite(incumbent)) {
+    const double lb = std::min(open_bound, incumbent);
+    plan.gap = std::max(0.0, (incumbent - lb) / std::max(1e-9, std::abs(incumbent)));
+    out.proven = !timed_out && plan.gap <= params.relative_gap;
+  } else {
+    plan.gap = 0.0;
+    out.proven = !timed_out && !std::isfinite(open_bound);
+  }
+  if (!std::isfinite(incumbent) && !timed_out && std::isfinite(open_bound)) plan.message = "search incomplete (numerical trouble)";
+  return out;
+}
+
+// The objective of a plan with exact trigonometry (what the QP model approximates with
+// chords): relative displacement costs, goal terms on the last two feet, and step costs.
+double plan_cost(const Problem& problem, const PlannerParams& params, const std::vector<PlannedStep>& steps) {
+  if (steps.empty()) return 0.0;
+  FootPose left = problem.start_left, right = problem.start_right;
+  double cost = params.step_cost * static_cast<double>(steps.size());
+  for (size_t j = 0; j < steps.size(); ++j) {
+    const PlannedStep& st = steps[j];
+    const FootPose& prev = st.foot == Foot::kLeft ? right : left;
+    const bool final_step = j + 1 == steps.size();
+    const double* wt = final_step ? params.final_relative_weights : params.relative_weights;
+    const double c = std::cos(prev.yaw_rad), s = std::sin(prev.yaw_rad);
+    const Eigen::Vector2d nom(final_step ? 0.0 : params.nominal_forward_m, side_sign(st.foot) * params.nominal_width_m);
+    const Eigen::Vector2d target = prev.p_W.head<2>() + Eigen::Vector2d(c * nom.x() - s * nom.y(), s * nom.x() + c * nom.y());
+    const Eigen::Vector2d d = st.p_W.head<2>() - target;
+    const double dz = st.p_W.z() - prev.p_W.z();
+    const double dyaw = wrap_pi(st.rpy_rad.z() - prev.yaw_rad);
+    cost += wt[0] * d.x() * d.x() + wt[1] * d.y() * d.y() + wt[2] * dz * dz + wt[5] * dyaw * dyaw;
+    FootPose& moved = st.foot == Foot::kLeft ? left : right;
+    moved.p_W = st.p_W;
+    moved.yaw_rad = st.rpy_rad.z();
+  }
+  for (const FootPose* f : {&left, &right}) {
+    const Foot foot = f == &left ? Foot::kLeft : Foot::kRight;
+    const double g = problem.goal.yaw_rad;
+    const double half = 0.5 * side_sign(foot) * params.nominal_width_m;
+    const Eigen::Vector2d target = problem.goal.p_W.head<2>() + Eigen::Vector2d(-std::sin(g) * half, std::cos(g) * half);
+    const Eigen::Vector2d d = f->p_W.head<2>() - target;
+    const double dyaw = wrap_pi(f->yaw_rad - g);
+    cost += params.goal_weights[0] * d.x() * d.x() + params.goal_weights[1] * d.y() * d.y() +
+            params.goal_weights[5] * dyaw * dyaw;
+  }
+  return cost;
+}
+
+// Regions a plan of at most `steps` steps from the problem's start can use on its way to
+// the goal: reachable from the start (region-graph depth) and, when the goal lies on a
+// region, still able to reach it in the steps left. Pruning the rest is exact for plans
+// that reach the goal and shrinks every node's candidate loops.
+std::vector<Region> prune_regions(const std::vector<Region>& regions, const Search& search, int steps, bool goal_on_region) {
+  std::vector<Region> kept;
+  const std::vector<int>& depth = search.depth_from_start();
+  const std::vector<int>& hops = search.hops_to_goal();
+  for (size_t r = 0; r < regions.size(); ++r) {
+    if (depth[r] < 0 || depth[r] > steps) continue;
+    if (goal_on_region && (hops[r] < 0 || depth[r] + hops[r] > steps)) continue;
+    kept.push_back(regions[r]);
+  }
+  return kept;
+}
+
+// A corridor for long plans: the cheapest chain of regions (Dijkstra over the region graph,
+// edge length between the foot-centre boxes' centres) from a region the start can step
+// onto to one holding the goal, as waypoints: the start stance's centre, a point on each
+// region of the chain near where the chain leaves it, and the goal.
+std::vector<Eigen::Vector2d> corridor(const Problem& problem, const PlannerParams& params, const std::vector<Region>& regions,
+                                      const Search& search) {
+  const int nr = static_cast<int>(regions.size());
+  const double reach = search.reach_max();
+  auto box_gap = [&](const Region& a, const Region& b) {
+    const double dx = std::max({0.0, b.lo_xy.x() - a.hi_xy.x(), a.lo_xy.x() - b.hi_xy.x()});
+    const double dy = std::max({0.0, b.lo_xy.y() - a.hi_xy.y(), a.lo_xy.y() - b.hi_xy.y()});
+    return std::hypot(dx, dy);
+  };
+  auto centre = [&](int r) { return Eigen::Vector2d(0.5 * (regions[r].lo_xy + regions[r].hi_xy)); };
+  auto clamp_to = [&](int r, const Eigen::Vector2d& p) {
+    return Eigen::Vector2d(p.cwiseMax(regions[r].lo_xy).cwiseMin(regions[r].hi_xy));
+  };
+  const Eigen::Vector2d goal = problem.goal.p_W.head<2>();
+  const Eigen::Vector2d start = 0.5 * (problem.start_left.p_W + problem.start_right.p_W).head<2>();
+  std::vector<double> dist(nr, kInf);
+  std::vector<int> parent(nr, -1);
+  std::vector<bool> done(nr, false);
+  const std::vector<int>& depth = search.depth_from_start();
+  for (int r = 0; r < nr; ++r)
+    if (depth[r] == 1) dist[r] = (clamp_to(r, start) - start).norm();
+  while (true) {
+    int a = -1;
+    for (int r = 0; r < nr; ++r)
+      if (!done[r] && std::isfinite(dist[r]) && (a < 0 || dist[r] < dist[a])) a = r;
+    if (a < 0) break;
+    done[a] = true;
+    for (int b = 0; b < nr; ++b) {
+      if (done[b] || box_gap(regions[a], regions[b]) > reach + 1e-9) continue;
+      if (regions[b].z_min - regions[a].z_max > params.max_step_up_m ||
+          regions[a].z_min - regions[b].z_max > params.max_step_down_m)
+        continue;
+      // Centre to centre, plus a step's worth for each change of region: the corridor
+      // prefers large regions to many small ones.
+      const double d = dist[a] + (centre(b) - centre(a)).norm() + 0.3;
+      if (d < dist[b]) {
+        dist[b] = d;
+        parent[b] = a;
+      }
+    }
+  }
+  int end = -1;
+  for (int r = 0; r < nr; ++r) {
+    if (!std::isfinite(dist[r]) || regions[r].signed_distance(goal) > 0.0) continue;
+    if (end < 0 || dist[r] + (centre(r) - goal).norm() < dist[end] + (centre(end) - goal).norm()) end = r;
+  }
+  std::vector<int> chain;
+  for (int r = end; r >= 0; r = parent[r]) chain.push_back(r);
+  std::reverse(chain.begin(), chain.end());
+  std::vector<Eigen::Vector2d> waypoints{start};
+  for (size_t i = 0; i < chain.size(); ++i) {
+    const int r = chain[i];
+    const Eigen::Vector2d next = i + 1 < chain.size() ? centre(chain[i + 1]) : goal;
+    const Eigen::Vector2d prev = waypoints.back();
+    waypoints.push_back(clamp_to(r, 0.5 * (clamp_to(r, prev) + clamp_to(r, next))));
+  }
+  waypoints.push_back(goal);
+  return waypoints;
+}
+
+// The core of plan_footsteps on preprocessed regions: one window of at most
+// params.max_steps steps, with the status decided as documented in types.hpp. Without
+// `prove` (a window towards a corridor waypoint) phase 1's plan is taken as it is.
+Plan solve_window(const Problem& problem, const PlannerParams& params, const std::vector<Region>& all_regions,
+                  const std::vector<PlannedStep>* previous, Clock::time_point deadline, bool prove = true) {
+  bool goal_on_region = false;
+  for (const Region& r : all_regions)
+    if (r.signed_distance(problem.goal.p_W.head<2>()) <= 0.0) goal_on_region = true;
+  Plan plan;
+  Search full(problem, params, all_regions);
+  int min_steps = params.min_steps;
+  const int hops = full.steps_to_goal_lower_bound();
+  if (goal_on_region) {
+    if (hops < 0) {
+      plan.status = PlanStatus::kInfeasible;
+      plan.message = "goal not reachable: no chain of regions within step reach leads from the start to the goal's region";
+      return plan;
+    }
+    if (hops > params.max_steps) {
+      std::ostringstream why;
+      why << "goal not reachable within max_steps: it needs at least " << hops << " steps";
+      plan.status = PlanStatus::kInfeasible;
+      plan.message = why.str();
+      return plan;
+    }
+    min_steps = std::max(min_steps, hops);
+  }
+  const std::vector<Region> regions = prune_regions(all_regions, full, params.max_steps, goal_on_region);
+  Search search(problem, params, regions);
+  search.steps_to_goal_lower_bound();
+  WindowResult w = search_window(problem, params, regions, search, min_steps, goal_on_region, previous, deadline, prove);
+  plan = std::move(w.plan);
+  if (!goal_on_region) plan.message = plan.message.empty() ? "goal is on no walkable region" : "goal is on no walkable region; " + plan.message;
+  if (plan.steps.empty()) {
+    if (w.timed_out) {
+      plan.status = PlanStatus::kTimeout;
+      plan.message = "deadline passed before a valid plan was found";
+    } else if (!plan.message.empty() && plan.message.find("numerical") != std::string::npos) {
+      plan.status = PlanStatus::kTimeout;
+      plan.message += " and no valid plan found";
+    } else {
+      plan.status = PlanStatus::kInfeasible;
+      plan.message = "no plan reaches any region within the step limits";
+    }
+    return plan;
+  }
+  const double miss_m = goal_miss_m(problem, plan.steps);
   if (goal_on_region && miss_m > params.goal_tolerance_m) {
     std::ostringstream why;
     why.precision(3);
     why << "goal not reached: the best plan found ends " << miss_m << " m from it";
-    if (proven) return finish(PlanStatus::kInfeasible, why.str() + " (proven: no plan within max_steps reaches it)");
-    return finish(PlanStatus::kTimeout, why.str() + " when the deadline passed");
+    if (w.proven) {
+      plan.status = PlanStatus::kInfeasible;
+      plan.message = why.str() + " (proven: no plan within max_steps reaches it)";
+    } else {
+      plan.status = PlanStatus::kTimeout;
+      plan.message = why.str() + " when the deadline passed";
+    }
+    return plan;
   }
-  return finish(proven ? PlanStatus::kOptimal : PlanStatus::kFeasible, "");
+  plan.status = w.proven ? PlanStatus::kOptimal : PlanStatus::kFeasible;
+  return plan;
+}
+
+// Long plans (more than params.horizon_steps): receding-horizon windows along a region
+// corridor. Each window plans at most window_steps steps towards a waypoint about a
+// window's walk ahead (or to the goal once it is within reach) and keeps all but its last
+// two steps, which only square the stance up. The result is valid end to end but not
+// proven optimal.
+Plan solve_chained(const Problem& problem, const PlannerParams& params, const std::vector<Region>& regions,
+                   Clock::time_point deadline) {
+  Plan plan;
+  Search full(problem, params, regions);
+  const int hops = full.steps_to_goal_lower_bound();
+  if (hops < 0) {
+    plan.status = PlanStatus::kInfeasible;
+    plan.message = "goal not reachable: no chain of regions within step reach leads from the start to the goal's region";
+    return plan;
+  }
+  if (hops > params.max_steps) {
+    std::ostringstream why;
+    why << "goal not reachable within max_steps: it needs at least " << hops << " steps";
+    plan.status = PlanStatus::kInfeasible;
+    plan.message = why.str();
+    return plan;
+  }
+  const std::vector<Eigen::Vector2d> path = corridor(problem, params, regions, full);
+  std::vector<double> tail(path.size(), 0.0);  // corridor length from each waypoint to the goal
+  for (size_t i = path.size() - 1; i-- > 0;) tail[i] = tail[i + 1] + (path[i + 1] - path[i]).norm();
+  // Progress along the corridor: the stance centre projected onto the nearest segment at
+  // or after the current one (a straight line to the goal would cut the corridor's corners).
+  size_t seg = 0;
+  auto remaining_m = [&](const Eigen::Vector2d& p) {
+    double best_d = kInf, rest = tail[0] + (p - path[0]).norm();
+    size_t best_i = seg;
+    for (size_t i = seg; i + 1 < path.size(); ++i) {
+      const Eigen::Vector2d ab = path[i + 1] - path[i];
+      const double t = ab.squaredNorm() > 1e-12 ? std::clamp((p - path[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 1.0;
+      const Eigen::Vector2d q = path[i] + t * ab;
+      const double d = (p - q).norm();
+      if (d <= best_d + 1e-9) {
+        best_d = d;
+        best_i = i;
+        rest = (path[i + 1] - q).norm() + tail[i + 1];
+      }
+    }
+    if (path.size() >= 2) seg = best_i;
+    return rest;
+  };
+
+  const int horizon = params.window_steps;
+  Problem window;
+  window.start_left = problem.start_left;
+  window.start_right = problem.start_right;
+  window.first_foot = problem.first_foot;
+  std::vector<PlannedStep> steps;
+  double remaining = remaining_m(final_stance_xy(problem, {}));
+  int stalls = 0, backtracks = 0;
+  std::vector<size_t> commits;  // steps kept before each window's own
+  bool shorter = false;
+  while (static_cast<int>(steps.size()) < params.max_steps && Clock::now() < deadline) {
+    const int left_steps = params.max_steps - static_cast<int>(steps.size());
+    PlannerParams wp = params;
+    wp.max_steps = std::min(horizon, left_steps);
+    wp.min_steps = 1;
+    // The final window aims at the goal; the others at the last corridor waypoint within
+    // about a window's walk, whose yaw (the corridor's direction) is only a hint.
+    // Aim at the corridor point about 0.2 m per step ahead (the goal itself once that is
+    // within reach); a point that lies on no region falls back to the waypoint before it.
+    // When the window cannot get there at all, aim at half the distance.
+    double reach_m = 0.2 * wp.max_steps;
+    Plan w;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      const double rest = remaining - reach_m;
+      const bool final = rest <= 0.0;
+      if (final) {
+        window.goal = problem.goal;
+        wp.goal_weights[5] = params.goal_weights[5];
+        wp.relative_gap = std::max(params.relative_gap, 0.02);
+      } else {
+        size_t i = seg;
+        while (i + 2 < path.size() && tail[i + 1] > rest) ++i;
+        const Eigen::Vector2d dir = path[i + 1] - path[i];
+        const double len = dir.norm();
+        Eigen::Vector2d carrot = len > 1e-9 ? Eigen::Vector2d(path[i + 1] - dir * ((rest - tail[i + 1]) / len)) : path[i + 1];
+        bool on_region = false;
+        for (const Region& r : regions) on_region = on_region || r.signed_distance(carrot) <= 0.0;
+        if (!on_region) carrot = i > seg ? path[i] : path[i + 1];
+        window.goal.p_W << carrot, problem.goal.p_W.z();
+        window.goal.yaw_rad = len > 1e-9 ? std::atan2(dir.y(), dir.x()) : problem.goal.yaw_rad;
+        wp.goal_weights[5] = 1.0;  // a carrot is only a direction to walk in: its window proves nothing
+      }
+      const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
+      const double slice_s = std::min(left_s, std::max(0.1, 0.15 * params.timeout_s));
+      const auto window_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(slice_s));
+      w = solve_window(window, wp, regions, nullptr, window_deadline, final);
+      plan.nodes += w.nodes;
+      plan.qp_iterations += w.qp_iterations;
+      plan.qp_failures += w.qp_failures;
+      if (!w.steps.empty()) break;
+      reach_m = std::min(reach_m, remaining) * 0.5;
+    }
+    // Puts the stance back to where the first `count` kept steps leave it.
+    auto rewind = [&](size_t count) {
+      steps.resize(count);
+      window.start_left = problem.start_left;
+      window.start_right = problem.start_right;
+      for (const PlannedStep& st : steps)
+        (st.foot == Foot::kLeft ? window.start_left : window.start_right) = FootPose{st.p_W, st.rpy_rad.z()};
+      window.first_foot = steps.empty() ? problem.first_foot : std::optional<Foot>(other(steps.back().foot));
+      seg = 0;
+      remaining = remaining_m(0.5 * (window.start_left.p_W + window.start_right.p_W).head<2>());
+    };
+    // A dead end (no step onwards from the kept steps): go back to before the previous
+    // window and keep one step less of it this time, which changes which foot stands where.
+    if (w.steps.empty() && !commits.empty() && ++backtracks <= 4) {
+      const size_t back = commits.back();
+      commits.pop_back();
+      rewind(back);
+      shorter = true;
+      continue;
+    }
+    if (w.steps.empty()) break;
+    const bool reached = (window.goal.p_W - problem.goal.p_W).head<2>().norm() < 1e-9 &&
+                         goal_miss_m(window, w.steps) <= params.goal_tolerance_m;
+    // Keeping only the first half leaves the window's other half as a proven way on, so
+    // the next window rarely starts in a dead end (a stance with no step that leads on).
+    size_t keep = reached ? w.steps.size() : (w.steps.size() + 1) / 2;
+    if (shorter && !reached && keep > 1) --keep;
+    shorter = false;
+    commits.push_back(steps.size());
+    for (size_t k = 0; k < keep; ++k) {
+      const PlannedStep& st = w.steps[k];
+      steps.push_back(st);
+      (st.foot == Foot::kLeft ? window.start_left : window.start_right) = FootPose{st.p_W, st.rpy_rad.z()};
+    }
+    window.first_foot = other(steps.back().foot);
+    if (reached) break;
+    const double now = remaining_m(0.5 * (window.start_left.p_W + window.start_right.p_W).head<2>());
+    if (now > remaining - 0.05) {
+      if (++stalls >= 2) break;
+    } else {
+      stalls = 0;
+    }
+    remaining = now;
+  }
+  plan.steps = steps;
+  plan.cost = plan_cost(problem, params, steps);
+  plan.gap = 1.0;  // chained windows prove nothing about the whole plan
+  if (steps.empty()) {
+    // Nothing is proven about the whole problem, so never "infeasible".
+    plan.status = PlanStatus::kTimeout;
+    plan.message = "goal not reached: no window found a valid step along the region corridor (not proven infeasible)";
+    return plan;
+  }
+  const double miss_m = goal_miss_m(problem, steps);
+  if (miss_m > params.goal_tolerance_m) {
+    std::ostringstream why;
+    why.precision(3);
+    why << "goal not reached: the chained plan along the region corridor ends " << miss_m << " m from it"
+        << (Clock::now() >= deadline ? " when the deadline passed" : " where its windows stalled (not proven infeasible)");
+    plan.status = PlanStatus::kTimeout;
+    plan.message = why.str();
+    return plan;
+  }
+  plan.status = PlanStatus::kFeasible;
+  plan.message = "chained receding-horizon windows (not proven optimal)";
+  return plan;
+}
+
+}  // namespace
+
+Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const std::vector<PlannedStep>* previous) {
+  const auto t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(params.timeout_s));
+  auto elapsed_ms = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  Plan plan;
+  std::string notes_message;
+  auto finish = [&](PlanStatus status, const std::string& message) {
+    plan.status = status;
+    if (!message.empty()) plan.message = message;
+    if (!notes_message.empty()) plan.message = plan.message.empty() ? notes_message : plan.message + "; " + notes_message;
+    plan.solve_ms = elapsed_ms();
+    return plan;
+  };
+  if (!finite_problem(problem)) return finish(PlanStatus::kInfeasible, "start or goal is not finite");
+  if (params.max_steps < 1 || params.min_steps < 1 || params.min_steps > params.max_steps)
+    return finish(PlanStatus::kInfeasible, "max_steps must be >= min_steps >= 1");
+  if (params.horizon_steps < 1 || params.window_steps < 3)
+    return finish(PlanStatus::kInfeasible, "horizon_steps must be >= 1 and window_steps >= 3");
+
+  std::vector<std::string> notes;
+  const std::vector<Region> regions = preprocess_regions(problem.regions, params, &notes);
+  if (!notes.empty()) {
+    std::ostringstream s;
+    s << notes.size() << " region(s) ignored, first: " << notes.front();
+    notes_message = s.str();
+  }
+  if (problem.regions.empty()) return finish(PlanStatus::kInfeasible, "empty region list");
+  if (regions.empty()) return finish(PlanStatus::kInfeasible, "no walkable region");
+  if (!on_some_region(regions, problem.start_left.p_W)) return finish(PlanStatus::kInfeasible, "start left foot is on no walkable region");
+  if (!on_some_region(regions, problem.start_right.p_W)) return finish(PlanStatus::kInfeasible, "start right foot is on no walkable region");
+
+  if (params.max_steps <= params.horizon_steps) {
+    plan = solve_window(problem, params, regions, previous, deadline);
+    return finish(plan.status, "");
+  }
+  // A long budget of steps: first one window (most goals need far fewer steps than the
+  // budget); when it cannot reach the goal, chained windows along the region corridor.
+  // A window's optimum is optimal overall when it costs less than the step costs alone of
+  // any longer plan.
+  PlannerParams first = params;
+  first.max_steps = std::max(params.horizon_steps, params.min_steps);
+  const auto first_deadline =
+      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.6 * params.timeout_s));
+  Plan one = solve_window(problem, first, regions, previous, first_deadline);
+  if (one.status == PlanStatus::kOptimal || one.status == PlanStatus::kFeasible) {
+    plan = std::move(one);
+    const bool beats_longer = plan.cost < params.step_cost * (first.max_steps + 1);
+    if (plan.status == PlanStatus::kOptimal && !beats_longer) plan.status = PlanStatus::kFeasible;
+    return finish(plan.status, "");
+  }
+  Plan chained = solve_chained(problem, params, regions, deadline);
+  chained.nodes += one.nodes;
+  chained.qp_iterations += one.qp_iterations;
+  chained.qp_failures += one.qp_failures;
+  plan = std::move(chained);
+  return finish(plan.status, "");
 }
 
 }  // namespace foothold::footstep_planner

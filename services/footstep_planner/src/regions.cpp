@@ -194,17 +194,72 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
     else if (nz < std::cos(params.max_slope_rad)) note(input[i], i, "steeper than the walkable slope");
     else surfaces[i].walkable = true;
   }
+  // Pieces of one region's convex decomposition that share an edge: a foot straddling the
+  // cut lies in neither piece, although the region holds it (IHMC's decompositions cut
+  // open ground into strips narrower than the foot). Bridge each such pair with
+  // (A without the shared edge) ∩ (B without it): convex, inside A ∪ B (on either side of
+  // the cut it satisfies all of that piece's edges) and covering both sides of the cut.
+  std::vector<size_t> source(input.size());
+  for (size_t i = 0; i < input.size(); ++i) source[i] = i;
+  const size_t num_inputs = input.size();
+  for (size_t a = 0; a < num_inputs; ++a) {
+    for (size_t b = a + 1; b < num_inputs; ++b) {
+      if (!surfaces[a].walkable || !surfaces[b].walkable || input[a].id != input[b].id) continue;
+      if ((surfaces[a].plane_W - surfaces[b].plane_W).norm() > 1e-6) continue;
+      std::vector<double> off_a, off_b;
+      const auto na = edge_normals(surfaces[a].polygon_xy, &off_a);
+      const auto nb = edge_normals(surfaces[b].polygon_xy, &off_b);
+      for (size_t ea = 0; ea < na.size(); ++ea) {
+        for (size_t eb = 0; eb < nb.size(); ++eb) {
+          if (na[ea].dot(nb[eb]) > -1.0 + 1e-9 || std::abs(off_a[ea] + off_b[eb]) > 1e-6) continue;
+          Eigen::Vector2d lo = surfaces[a].polygon_xy[0], hi = lo;
+          for (const auto* poly : {&surfaces[a].polygon_xy, &surfaces[b].polygon_xy})
+            for (const auto& v : *poly) {
+              lo = lo.cwiseMin(v);
+              hi = hi.cwiseMax(v);
+            }
+          std::vector<Eigen::Vector2d> bridge{lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}};
+          for (size_t e = 0; e < na.size(); ++e)
+            if (e != ea) bridge = clip(bridge, na[e], off_a[e]);
+          for (size_t e = 0; e < nb.size(); ++e)
+            if (e != eb) bridge = clip(bridge, nb[e], off_b[e]);
+          Surface merged;
+          merged.plane_W = surfaces[a].plane_W;
+          merged.walkable = true;
+          // Clipping leaves repeated and collinear vertices: keep the strict corners.
+          const size_t n = bridge.size();
+          for (size_t i = 0; i < n && n >= 3; ++i) {
+            const Eigen::Vector2d& p = bridge[(i + n - 1) % n];
+            const Eigen::Vector2d& q = bridge[i];
+            const Eigen::Vector2d& r = bridge[(i + 1) % n];
+            if ((q - p).norm() > 1e-9 && (r - q).norm() > 1e-9 && cross(q - p, r - q) > 1e-12) merged.polygon_xy.push_back(q);
+          }
+          if (merged.polygon_xy.size() < 3) continue;
+          auto area = [](const std::vector<Eigen::Vector2d>& poly) {
+            double a2 = 0.0;
+            for (size_t i = 0; i < poly.size(); ++i) a2 += cross(poly[i], poly[(i + 1) % poly.size()]);
+            return 0.5 * a2;
+          };
+          // A bridge no larger than one of its pieces adds nothing.
+          if (area(merged.polygon_xy) <= std::max(area(surfaces[a].polygon_xy), area(surfaces[b].polygon_xy)) + 1e-6) continue;
+          surfaces.push_back(std::move(merged));
+          usable.push_back(true);
+          source.push_back(a);
+        }
+      }
+    }
+  }
   // Terrain above a region (a block standing on the ground, a barrier's top over its
   // ledge) is solid between the two: those parts of the lower region cannot be stepped on,
   // nor the obstacle_margin_m around them (a segmented top lies inside the true edges).
   const double kClearance_m = 0.02, kRobotHeight_m = 2.0;
   std::vector<Region> out;
   const double half_width = 0.5 * params.foot_width_m;
-  for (size_t i = 0; i < input.size(); ++i) {
+  for (size_t i = 0; i < surfaces.size(); ++i) {
     if (!surfaces[i].walkable) continue;
     const Surface& base = surfaces[i];
     std::vector<std::vector<Eigen::Vector2d>> pieces{base.polygon_xy};
-    for (size_t k = 0; k < input.size(); ++k) {
+    for (size_t k = 0; k < surfaces.size(); ++k) {
       if (k == i || !usable[k]) continue;
       const Surface& top = surfaces[k];
       double above_min = 1e300, above_max = -1e300;
@@ -236,8 +291,8 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       const std::vector<Eigen::Vector2d> poly = with_edge_margin(piece, base.polygon_xy, params);
       if (poly.size() < 3) continue;
       Region r;
-      r.id = input[i].id;
-      r.index = static_cast<int>(i);
+      r.id = input[source[i]].id;
+      r.index = static_cast<int>(source[i]);
       r.plane_W = base.plane_W;
       r.normals_xy = edge_normals(poly, &r.offsets);
       r.polygon_xy = poly;
@@ -260,7 +315,7 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       out.push_back(std::move(r));
       ++kept;
     }
-    if (kept == 0) note(input[i], i, pieces.empty() ? "covered by terrain above it" : "too small to hold a foot");
+    if (kept == 0 && i < num_inputs) note(input[i], i, pieces.empty() ? "covered by terrain above it" : "too small to hold a foot");
   }
   return out;
 }

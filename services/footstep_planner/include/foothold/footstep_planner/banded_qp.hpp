@@ -67,7 +67,7 @@ class BandedQp {
   bool h_factored_ = false;
 
   // workspace, reused between solves
-  std::vector<double> v_, s_, lam_, kkt_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
+  std::vector<double> v_, s_, lam_, kkt_, kkt_backup_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
   double objective_ = 0.0;
   double lower_bound_ = 0.0;
   int iterations_ = 0;

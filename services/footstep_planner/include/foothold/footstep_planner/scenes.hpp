@@ -118,4 +118,30 @@ inline Problem gap(double gap_m) {
   return p;
 }
 
+/// The DRC course's peak pallet in miniature: floor, a 10° ramp up (0.8 m long) to a flat
+/// pallet top at top_z_m (0.6 × 1.2 m, higher than the ramp's end by top_z_m − 0.141), a
+/// 10° ramp down to a far floor, and a row of blocks tilted by ±10° beside them (y = 0.8).
+/// With on_top the robot starts on the pallet top and the goal is on the far floor;
+/// otherwise it starts on the floor and the goal is on the pallet top.
+inline Problem peak_pallet(double top_z_m, bool on_top) {
+  const double t = 10 * M_PI / 180, ramp = 0.8, rise = ramp * std::tan(t);
+  Problem p;
+  p.regions.push_back(rectangle(0, {-0.2, 0, 0}, 0.8, 1.2));
+  p.regions.push_back(rectangle(1, {0.2 + 0.5 * ramp, 0, 0.5 * rise}, ramp / std::cos(t), 1.2, -t));
+  p.regions.push_back(rectangle(2, {0.2 + ramp + 0.3, 0, top_z_m}, 0.6, 1.2));
+  p.regions.push_back(rectangle(3, {0.2 + ramp + 0.6 + 0.5 * ramp, 0, 0.5 * rise}, ramp / std::cos(t), 1.2, t));
+  for (int k = 0; k < 4; ++k)
+    p.regions.push_back(rectangle(4 + k, {0.4 + 0.4 * k, 0.8, 0.15}, 0.4, 0.4, k % 2 ? t : -t, k % 3 ? t : -t));
+  p.regions.push_back(rectangle(8, {0.2 + 2 * ramp + 0.6 + 0.4, 0, 0}, 0.8, 1.2));
+  if (on_top) {
+    stand_at_origin(&p, top_z_m);
+    p.start_left.p_W.x() = p.start_right.p_W.x() = 1.3;
+    p.goal.p_W = Eigen::Vector3d(2.2, 0, 0);
+  } else {
+    stand_at_origin(&p);
+    p.goal.p_W = Eigen::Vector3d(1.3, 0, top_z_m);
+  }
+  return p;
+}
+
 }  // namespace foothold::footstep_planner::scenes

@@ -59,6 +59,11 @@ struct PlannerParams {
   double max_width_m = 0.38;
   double yaw_outward_rad = 0.39269908169872414;  ///< π/8
   double yaw_inward_rad = 0.01;
+  /// Reach model inside the box above: false, the lens of two discs through the box's
+  /// side midpoints (Deits & Tedrake's two-circle inner approximation; the model the Bonmin
+  /// reference solves); true, four 1 m discs with their apexes on the box's sides (a
+  /// rounded box that keeps most of the corners: shorter, cheaper plans).
+  bool rounded_reach = false;
   double max_step_up_m = 0.25;
   double max_step_down_m = 0.25;
   int max_steps = 10;
@@ -67,6 +72,9 @@ struct PlannerParams {
   /// most this many steps along a region corridor (valid, not proven optimal), after one
   /// window has tried to reach the goal directly.
   int horizon_steps = 10;
+  /// Steps per receding-horizon window of such a long plan: short windows are small
+  /// mixed-integer problems, each aimed at a corridor waypoint about 0.2 m per step ahead.
+  int window_steps = 6;
   /// Cost weights on [x y z roll pitch yaw] of each step relative to the previous foot's
   /// nominal placement (roll and pitch follow the terrain and are not costed).
   double relative_weights[6] = {1, 1, 1, 0, 0, 0.05};
@@ -100,7 +108,8 @@ struct PlannerParams {
 enum class PlanStatus { kOptimal, kFeasible, kInfeasible, kTimeout };
 /// "optimal": proven within relative_gap. "feasible": a valid plan, optimality not proven
 /// before the deadline. "timeout": the deadline passed before a valid plan reaching the
-/// goal was found. "infeasible": proven that no plan reaches the goal, or the input leaves
+/// goal was found, or a long plan's chained windows gave up short of it (nothing proven
+/// either way). "infeasible": proven that no plan reaches the goal, or the input leaves
 /// nothing to plan on (see message). With infeasible or timeout, `steps` may still hold the
 /// best valid plan towards the goal (never when the input itself was unusable).
 const char* status_name(PlanStatus status);
