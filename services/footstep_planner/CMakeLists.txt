@@ -22,3 +22,17 @@ target_link_libraries(footstep-planner PRIVATE foothold_footstep_planner foothol
 add_executable(footstep-planner-bench bench.cpp)
 target_link_libraries(footstep-planner-bench PRIVATE foothold_footstep_planner)
 target_compile_definitions(footstep-planner-bench PRIVATE FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+
+# Reference solvers (issue 6 (a) and (c)): Bonmin on the full mixed-integer model and the
+# Ipopt refinement, in their own library so the fast path links neither.
+pkg_check_modules(BONMIN REQUIRED IMPORTED_TARGET bonmin)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+add_library(foothold_footstep_planner_bonmin src/mi_model.cpp src/bonmin_solver.cpp src/ipopt_refine.cpp)
+target_link_libraries(foothold_footstep_planner_bonmin
+  PUBLIC foothold_footstep_planner
+  PRIVATE foothold_common PkgConfig::BONMIN PkgConfig::IPOPT)
+target_link_libraries(footstep-planner PRIVATE foothold_footstep_planner_bonmin)
+
+add_executable(footstep-planner-compare compare.cpp)
+target_link_libraries(footstep-planner-compare PRIVATE foothold_footstep_planner_bonmin)
+target_compile_definitions(footstep-planner-compare PRIVATE FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")

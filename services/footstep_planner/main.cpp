@@ -8,6 +8,7 @@
 #include "foothold/common/time.hpp"
 #include "foothold/common/log.hpp"
 #include "foothold/common/validate.hpp"
+#include "foothold/footstep_planner/bonmin_solver.hpp"
 #include "foothold/footstep_planner/io.hpp"
 #include "foothold/footstep_planner/lcm_convert.hpp"
 #include "foothold/footstep_planner/params_config.hpp"
@@ -24,8 +25,8 @@ namespace {
 const char* kUsage =
     "usage: footstep-planner [--config footstep_planner.yaml]   (LCM service)\n"
     "       footstep-planner --regions regions.json [--start start.json] [--goal goal.json]\n"
-    "                        --output plan.json [--max-steps N] [--solver fast] [--timeout-s T]\n"
-    "                        [--previous plan.json] [--render plan.png] [--config footstep_planner.yaml]\n"
+    "                        --output plan.json [--max-steps N] [--solver fast|bonmin] [--timeout-s T]\n"
+    "                        [--refine] [--previous plan.json] [--render plan.png] [--config footstep_planner.yaml]\n"
     "  regions.json: segmentation's format (hull / convex_pieces) or the IHMC format\n"
     "  (convex_polygons, with start and goal that --start / --goal override).\n"
     "  Exit status: 0 with a plan (optimal or feasible), 1 without one, 2 on bad input.";
@@ -78,7 +79,7 @@ int main(int argc, char** argv) {
   const Args args = Args::parse_or_exit(
       argc, argv,
       {"--regions", "--start", "--goal", "--output", "--max-steps", "--solver", "--render", "--timeout-s", "--previous",
-       "--config"}, {},
+       "--config"}, {"--refine"},
       kUsage);
   try {
     PlannerParams params;
@@ -92,7 +93,7 @@ int main(int argc, char** argv) {
     require(params.max_steps >= 1 && params.max_steps <= 200, "--max-steps: expected 1..200");
     require(params.timeout_s > 0 && params.timeout_s <= 3600, "--timeout-s: expected 0 < T <= 3600");
     const std::string solver = args.get("--solver", "fast");
-    require(solver == "fast", "--solver: only 'fast' is built in this version (bonmin is not available)");
+    require(solver == "fast" || solver == "bonmin", "--solver: expected fast or bonmin");
     if (!one_shot) return serve(params);
     if (!args.has("--regions") || !args.has("--output")) {
       std::cerr << kUsage << "\n";
@@ -117,7 +118,16 @@ int main(int argc, char** argv) {
     std::vector<PlannedStep> previous;
     if (args.has("--previous")) previous = read_plan(*args.get("--previous")).steps;
 
-    const Plan plan = plan_footsteps(problem, params, previous.empty() ? nullptr : &previous);
+    BonminOptions bonmin;  // the reference solver takes minutes, not the service's deadline
+    bonmin.time_limit_s = args.has("--timeout-s") ? params.timeout_s : 60.0;
+    Plan plan = solver == "bonmin" ? plan_footsteps_bonmin(problem, params, bonmin)
+                                   : plan_footsteps(problem, params, previous.empty() ? nullptr : &previous);
+    if (args.has("--refine")) {
+      const Refinement refined = refine_plan_ipopt(problem, params, plan);
+      log::info("Ipopt refinement: exact-trig cost ", refined.cost_before, " -> ", refined.cost_after, " (",
+                refined.ipopt_status, ")");
+      plan = refined.plan;
+    }
     write_plan(*args.get("--output"), plan);
     if (args.has("--render")) render_plan_png(*args.get("--render"), problem, params, plan);
     log::info("status ", status_name(plan.status), ", ", plan.steps.size(), " steps, cost ", plan.cost, ", ",
