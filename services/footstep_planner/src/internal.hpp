@@ -16,6 +16,11 @@ inline double wrap_pi(double a) {
   return a - M_PI;
 }
 
+/// Worst distance between the chord and the unit arc over one yaw sector of this width
+/// (sampled finely, padded): how much the piecewise-linear sin/cos may cut reach. The fast
+/// path and the Bonmin model must tighten by the same amount.
+double sector_chord_error(double sector_rad);
+
 /// validate_plan on already preprocessed regions (the planner calls it on every leaf).
 std::string validate_plan_on(const std::vector<Region>& regions, const Problem& problem,
                              const PlannerParams& params, const std::vector<PlannedStep>& steps,

@@ -10,17 +10,7 @@ Geometry::Geometry(const Problem& problem, const PlannerParams& params) : proble
   const double yl = problem.start_left.yaw_rad;
   theta_ref = yl + 0.5 * wrap_pi(problem.start_right.yaw_rad - yl);
   w = params.yaw_sector_rad;
-  // The same sampled bound as the fast path, so both tighten by the same amount.
-  const double lo = -0.5 * w, hi = 0.5 * w;
-  e = 0.0;
-  for (int i = 0; i <= 2000; ++i) {
-    const double t = lo + (hi - lo) * i / 2000.0;
-    const double u = (t - lo) / (hi - lo);
-    const double cx = std::cos(lo) + u * (std::cos(hi) - std::cos(lo));
-    const double sx = std::sin(lo) + u * (std::sin(hi) - std::sin(lo));
-    e = std::max(e, std::hypot(cx - std::cos(t), sx - std::sin(t)));
-  }
-  e += 1e-7;
+  e = sector_chord_error(w);  // the fast path's bound, so both tighten by the same amount
   const double x0 = -params.max_backward_m, x1 = params.max_forward_m;
   const double y0 = params.min_width_m, y1 = params.max_width_m;
   const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);

@@ -75,17 +75,7 @@ class Search {
     const double yl = problem.start_left.yaw_rad;
     theta_ref_ = yl + 0.5 * wrap_pi(problem.start_right.yaw_rad - yl);
     w_ = params.yaw_sector_rad;
-    // Worst distance between the chord and the arc over one sector (sampled finely, padded).
-    const double lo = -0.5 * w_, hi = 0.5 * w_;
-    e_ = 0.0;
-    for (int i = 0; i <= 2000; ++i) {
-      const double t = lo + (hi - lo) * i / 2000.0;
-      const double u = (t - lo) / (hi - lo);
-      const double cx = std::cos(lo) + u * (std::cos(hi) - std::cos(lo));
-      const double sx = std::sin(lo) + u * (std::sin(hi) - std::sin(lo));
-      e_ = std::max(e_, std::hypot(cx - std::cos(t), sx - std::sin(t)));
-    }
-    e_ += 1e-7;
+    e_ = sector_chord_error(w_);
     reach_max_ = std::hypot(std::max(params.max_forward_m, params.max_backward_m), params.max_width_m);
     // The reach geometry depends on the reach box only and takes a few milliseconds of
     // sampling: computed once per thread and box, so a warm re-plan does not pay for it.
@@ -1335,6 +1325,19 @@ Plan solve_chained(const Problem& problem, const PlannerParams& params, const st
 }
 
 }  // namespace
+
+double sector_chord_error(double sector_rad) {
+  const double lo = -0.5 * sector_rad, hi = 0.5 * sector_rad;
+  double e = 0.0;
+  for (int i = 0; i <= 2000; ++i) {
+    const double t = lo + (hi - lo) * i / 2000.0;
+    const double u = (t - lo) / (hi - lo);
+    const double cx = std::cos(lo) + u * (std::cos(hi) - std::cos(lo));
+    const double sx = std::sin(lo) + u * (std::sin(hi) - std::sin(lo));
+    e = std::max(e, std::hypot(cx - std::cos(t), sx - std::sin(t)));
+  }
+  return e + 1e-7;
+}
 
 Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const std::vector<PlannedStep>* previous) {
   const auto t0 = Clock::now();
