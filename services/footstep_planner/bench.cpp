@@ -67,27 +67,14 @@ int main(int argc, char** argv) {
   params.timeout_s = 1.0;
   std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
               "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms");
-  struct Named {
-    const char* name;
-    Problem problem;
-  };
-  std::vector<Named> problems = {
-      {"flat straight 2 m", scenes::flat(2.0, 0.0, 0.0)},
-      {"flat turn 90 deg", scenes::flat(1.0, 1.0, M_PI / 2)},
-      {"flat side step 0.5 m", scenes::flat(0.0, -0.5, 0.0)},
-      {"stairs up 4 x 0.15 m", scenes::stairs(4, 0.15, false)},
-      {"stairs down 4 x 0.15 m", scenes::stairs(4, 0.15, true)},
-      {"stepping stones 4x3 (14 regs)", scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05)},
-      {"stepping stones 7x4 (30 regs)", scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
-      {"tilted blocks 10 deg", scenes::tilted_blocks(10 * M_PI / 180)},
-      {"gap 0.05 m", scenes::gap(0.05)},
-      {"peak pallet 0.3 m, up", scenes::peak_pallet(0.3, false)},
-      {"peak pallet 0.3 m, down", scenes::peak_pallet(0.3, true)},
-  };
+  using scenes::Named;
+  std::vector<Named> problems = scenes::benchmark_set();
+  problems.push_back({"peak pallet 0.3 m, up", scenes::peak_pallet(0.3, false)});
+  problems.push_back({"peak pallet 0.3 m, down", scenes::peak_pallet(0.3, true)});
   for (const Named& n : problems) {
-    if (std::string(n.name).find(only) == std::string::npos) continue;
+    if (n.name.find(only) == std::string::npos) continue;
     const Figures f = measure(n.problem, params, repeats);
-    print(n.name, n.problem.regions.size(), f);
+    print(n.name.c_str(), n.problem.regions.size(), f);
     if (!f.plan.steps.empty()) {
       const Problem next = after_first_step(n.problem, f.plan);
       const Figures warm = measure(next, params, repeats, &f.plan.steps);

@@ -87,21 +87,8 @@ int main(int argc, char** argv) {
   std::printf("%-38s %4s | %-10s %2s %9s %8s | %-10s %2s %9s %7s %9s | %9s | %-18s | %s\n",
               "problem (max 10 steps)", "regs", "fast", "n", "cost", "ms", "bonmin", "n", "cost", "gap", "ms", "rel.diff",
               "fast within 0.1%?", "refined fast plan (exact cost)");
-  struct Named {
-    std::string name;
-    Problem problem;
-  };
-  std::vector<Named> problems = {
-      {"flat straight 2 m", scenes::flat(2.0, 0.0, 0.0)},
-      {"flat turn 90 deg", scenes::flat(1.0, 1.0, M_PI / 2)},
-      {"flat side step 0.5 m", scenes::flat(0.0, -0.5, 0.0)},
-      {"stairs up 4 x 0.15 m", scenes::stairs(4, 0.15, false)},
-      {"stairs down 4 x 0.15 m", scenes::stairs(4, 0.15, true)},
-      {"stepping stones 4x3", scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05)},
-      {"stepping stones 7x4", scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
-      {"tilted blocks 10 deg", scenes::tilted_blocks(10 * M_PI / 180)},
-      {"gap 0.05 m", scenes::gap(0.05)},
-  };
+  using scenes::Named;
+  std::vector<Named> problems = scenes::benchmark_set();
   for (const char* set : {"eod_cinders", "jersey_barriers_55cm", "partial_gaps", "simple_gaps", "staircase",
                           "step_after_pitch_up", "step_ups_and_downs", "stepping_stones"}) {
     const RegionsFile file = read_regions(data + "/ihmc/" + set + ".json", params.nominal_width_m);

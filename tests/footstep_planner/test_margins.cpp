@@ -56,7 +56,9 @@ TEST(RegionMargins, ATreadBesideTheNextRiserKeepsRoomForTheFoot) {
       // No ground piece reaches under the treads; the outer boundary moved in by 4 cm.
       EXPECT_GE(e.x_lo, -0.96 - 1e-9);
       EXPECT_LE(e.y_hi, 0.96 + 1e-9);
-      if (e.y_lo < 0.55 && e.y_hi > -0.55 && e.x_lo < 0.9) EXPECT_LE(e.x_hi, 0.98 + 1e-9);
+      if (e.y_lo < 0.55 && e.y_hi > -0.55 && e.x_lo < 0.9) {
+        EXPECT_LE(e.x_hi, 0.98 + 1e-9);
+      }
     }
   }
   EXPECT_TRUE(tread_seen) << (notes.empty() ? "" : notes.front());

@@ -740,6 +740,16 @@ class Search {
   double constant_ = 0.0;
 };
 
+// Why no plan within max_steps can reach the goal's region, by the region graph's lower
+// bound on the steps to it (-1: no chain of regions leads there); "" when one may.
+std::string unreachable_goal(int hops, int max_steps) {
+  if (hops < 0) return "goal not reachable: no chain of regions within step reach leads from the start to the goal's region";
+  if (hops > max_steps) {
+    return "goal not reachable within max_steps: it needs at least " + std::to_string(hops) + " steps";
+  }
+  return "";
+}
+
 // Is the start foot standing on a walkable region? Where the robot stands is known to hold
 // it, while segmented polygons and the obstacle margin lie some centimetres inside the true
 // edges, so the foot's centre may sit up to 12 cm outside a region at its height.
@@ -1107,16 +1117,9 @@ Plan solve_window(const Problem& problem, const PlannerParams& params, const std
   int min_steps = params.min_steps;
   const int hops = full.steps_to_goal_lower_bound();
   if (goal_on_region) {
-    if (hops < 0) {
+    plan.message = unreachable_goal(hops, params.max_steps);
+    if (!plan.message.empty()) {
       plan.status = PlanStatus::kInfeasible;
-      plan.message = "goal not reachable: no chain of regions within step reach leads from the start to the goal's region";
-      return plan;
-    }
-    if (hops > params.max_steps) {
-      std::ostringstream why;
-      why << "goal not reachable within max_steps: it needs at least " << hops << " steps";
-      plan.status = PlanStatus::kInfeasible;
-      plan.message = why.str();
       return plan;
     }
     min_steps = std::max(min_steps, hops);
@@ -1168,16 +1171,9 @@ Plan solve_chained(const Problem& problem, const PlannerParams& params, const st
   Plan plan;
   Search full(problem, params, regions);
   const int hops = full.steps_to_goal_lower_bound();
-  if (hops < 0) {
+  plan.message = unreachable_goal(hops, params.max_steps);
+  if (!plan.message.empty()) {
     plan.status = PlanStatus::kInfeasible;
-    plan.message = "goal not reachable: no chain of regions within step reach leads from the start to the goal's region";
-    return plan;
-  }
-  if (hops > params.max_steps) {
-    std::ostringstream why;
-    why << "goal not reachable within max_steps: it needs at least " << hops << " steps";
-    plan.status = PlanStatus::kInfeasible;
-    plan.message = why.str();
     return plan;
   }
   const std::vector<Eigen::Vector2d> path = corridor(problem, params, regions, full);

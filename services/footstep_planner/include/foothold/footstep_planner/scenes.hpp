@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 namespace foothold::footstep_planner::scenes {
 
@@ -142,6 +144,29 @@ inline Problem peak_pallet(double top_z_m, bool on_top) {
     p.goal.p_W = Eigen::Vector3d(1.3, 0, top_z_m);
   }
   return p;
+}
+
+/// A problem with the name the benchmarks print.
+struct Named {
+  std::string name;
+  Problem problem;
+};
+
+/// The benchmark problems (10-step plans on flat ground, stairs, stones, tilted
+/// blocks, a gap), shared by footstep-planner-bench and footstep-planner-compare so that
+/// both time the same problems.
+inline std::vector<Named> benchmark_set() {
+  return {
+      {"flat straight 2 m", flat(2.0, 0.0, 0.0)},
+      {"flat turn 90 deg", flat(1.0, 1.0, M_PI / 2)},
+      {"flat side step 0.5 m", flat(0.0, -0.5, 0.0)},
+      {"stairs up 4 x 0.15 m", stairs(4, 0.15, false)},
+      {"stairs down 4 x 0.15 m", stairs(4, 0.15, true)},
+      {"stepping stones 4x3 (14 regs)", stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05)},
+      {"stepping stones 7x4 (30 regs)", stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
+      {"tilted blocks 10 deg", tilted_blocks(10 * M_PI / 180)},
+      {"gap 0.05 m", gap(0.05)},
+  };
 }
 
 }  // namespace foothold::footstep_planner::scenes
