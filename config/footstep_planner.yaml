@@ -32,3 +32,8 @@ goal_tolerance_m: 0.1          # a goal on a region counts as reached within thi
 # runs take polygons as exact (edge 0, obstacle 0.06) unless given this file.
 obstacle_margin_m: 0.02        # keep feet on a lower region this far from terrain standing on it
 edge_margin_m: 0.04            # then move every region edge in this far
+# Each step's swing apex clears the highest region under the grown sole along its path
+# (a ramp's near edge can stand higher than both footholds).
+swing:
+  clearance_m: 0.05            # sole above the highest terrain at the apex
+  sole_margin_m: 0.03          # sole grown by this on every side for the sweep

@@ -52,7 +52,7 @@ foothold::footstep_plan_status_t status_message(const drc::footstep_plan_request
 }
 
 // Answers every request with a plan within params.timeout_s, warm-started from the last one.
-int serve(const PlannerParams& defaults) {
+int serve(const PlannerParams& defaults, const SwingOptions& swing) {
   LcmNode node;
   std::vector<PlannedStep> last_steps;
   node.subscribe<drc::footstep_plan_request_t>(
@@ -61,7 +61,7 @@ int serve(const PlannerParams& defaults) {
         PlannerParams params;
         const Problem problem = problem_from_request(request, defaults, &params);
         const Plan plan = plan_footsteps(problem, params, last_steps.empty() ? nullptr : &last_steps);
-        node.publish("FOOTSTEP_PLAN_RESPONSE", plan_to_message(request, problem, plan));
+        node.publish("FOOTSTEP_PLAN_RESPONSE", plan_to_message(request, problem, plan, swing));
         node.publish("FOOTSTEP_PLAN_STATUS", status_message(request, plan));
         if (!plan.steps.empty()) last_steps = plan.steps;
         log::info("request ", request.utime, ": ", status_name(plan.status), ", ", plan.steps.size(), " steps, ",
@@ -83,18 +83,23 @@ int main(int argc, char** argv) {
       kUsage);
   try {
     PlannerParams params;
+    SwingOptions swing;
     // The service reads config/footstep_planner.yaml unless told otherwise; one-shot runs use
     // the built-in Atlas defaults (the same values) unless --config is given.
     const bool one_shot = args.has("--regions") || args.has("--output") || args.has("--start") || args.has("--goal");
     const std::string config_file = args.get("--config", one_shot ? "" : config_path("footstep_planner.yaml"));
-    if (!config_file.empty()) params = params_from_config(Config::load(config_file));
+    if (!config_file.empty()) {
+      const Config config = Config::load(config_file);
+      params = params_from_config(config);
+      swing = swing_options_from_config(config, params);
+    }
     params.max_steps = args.get_int("--max-steps", params.max_steps);
     params.timeout_s = args.get_double("--timeout-s", params.timeout_s);
     require(params.max_steps >= 1 && params.max_steps <= 200, "--max-steps: expected 1..200");
     require(params.timeout_s > 0 && params.timeout_s <= 3600, "--timeout-s: expected 0 < T <= 3600");
     const std::string solver = args.get("--solver", "fast");
     require(solver == "fast" || solver == "bonmin", "--solver: expected fast or bonmin");
-    if (!one_shot) return serve(params);
+    if (!one_shot) return serve(params, swing);
     if (!args.has("--regions") || !args.has("--output")) {
       std::cerr << kUsage << "\n";
       return 2;

@@ -4,6 +4,8 @@
 // beside the next riser stays walkable.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "foothold/footstep_planner/planner.hpp"
 
 namespace foothold::footstep_planner {
@@ -85,6 +87,97 @@ TEST(RegionMargins, WithoutAnEdgeMarginPolygonsAreExact) {
   const Extent e = extent_of(regions[0]);
   EXPECT_NEAR(e.x_lo, 0.0, 1e-12);
   EXPECT_NEAR(e.x_hi, 0.5, 1e-12);
+}
+
+// The rectangle x0..x1 × y0..y1 on the plane z = c + cx x + cy y.
+RegionInput sloped(int id, double x0, double x1, double y0, double y1, double c, double cx, double cy) {
+  RegionInput r;
+  r.id = id;
+  auto z = [&](double x, double y) { return c + cx * x + cy * y; };
+  const Eigen::Vector3d n = Eigen::Vector3d(-cx, -cy, 1.0).normalized();
+  r.polygon_W = {{x0, y0, z(x0, y0)}, {x1, y0, z(x1, y0)}, {x1, y1, z(x1, y1)}, {x0, y1, z(x0, y1)}};
+  r.plane_W << n, -n.dot(r.polygon_W.front());
+  return r;
+}
+
+TEST(RegionMargins, NoFootStandsWhereRegionsOfDifferentTiltOverlapAtACrease) {
+  // The DRC peak from a live sweep: two halves rolled ±8° outward meet at a ridge on y = 0,
+  // and each segmented half leaks past it (the left one to y = -0.067, the right one to
+  // +0.103), claiming the other's face on its own plane. A valley (a ramp down onto a flat
+  // pallet) is the same problem with the other sign.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = 0.04;
+  params.timeout_s = 5.0;
+  const double t = std::tan(8.0 * M_PI / 180.0);
+  Problem problem;
+  problem.regions = {sloped(0, 2.75, 4.0, -0.067, 1.19, 0.45, 0.0, -t), sloped(1, 2.70, 4.1, -1.2, 0.103, 0.45, 0.0, t)};
+  std::vector<std::string> notes;
+  const std::vector<Region> regions = preprocess_regions(problem.regions, params, &notes);
+  // Each keeps its own side of the ridge, obstacle_margin_m from it.
+  for (const Region& r : regions) {
+    const Extent e = extent_of(r);
+    if (r.id == 0) EXPECT_NEAR(e.y_lo, 0.02, 1e-9);
+    if (r.id == 1) EXPECT_NEAR(e.y_hi, -0.02, 1e-9);
+  }
+  // A walk along the ridge keeps both feet wholly on their own halves.
+  problem.start_left = {{3.0, 0.13, 0.45 - 0.13 * t}, 0.0};
+  problem.start_right = {{3.0, -0.13, 0.45 - 0.13 * t}, 0.0};
+  problem.goal.p_W = {3.7, 0.0, 0.45};
+  params.max_steps = 8;
+  const Plan plan = plan_footsteps(problem, params);
+  ASSERT_FALSE(plan.steps.empty()) << plan.message;
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  for (const PlannedStep& s : plan.steps) {
+    const double half_extent_y = 0.5 * (0.25 * std::abs(std::sin(s.rpy_rad.z())) + 0.15 * std::cos(s.rpy_rad.z()));
+    EXPECT_TRUE(s.p_W.y() - half_extent_y >= 0.02 - 1e-6 || s.p_W.y() + half_extent_y <= -0.02 + 1e-6)
+        << foot_name(s.foot) << " foot at y " << s.p_W.y() << " reaches across the ridge";
+  }
+  EXPECT_GE(plan.steps.back().p_W.x(), 3.5);
+}
+
+TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
+  // The DRC exit from a live sweep: the 15° ramp down meets the flat exit pallet (z 0.20) at
+  // x = 6.38; the ramp's region reaches to 6.44, the pallet's back to 6.25. The robot at the
+  // ramp's foot must still reach the pallet in one step.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = 0.04;
+  params.timeout_s = 5.0;
+  const double t = std::tan(15.0 * M_PI / 180.0);
+  Problem problem;
+  problem.regions = {sloped(0, 5.23, 6.44, -1.2, 1.2, 0.2 + t * 6.38, -t, 0.0), sloped(1, 6.25, 7.6, -1.2, 1.2, 0.2, 0.0, 0.0)};
+  std::vector<std::string> notes;
+  for (const Region& r : preprocess_regions(problem.regions, params, &notes)) {
+    const Extent e = extent_of(r);
+    if (r.id == 0) EXPECT_NEAR(e.x_hi, 6.36, 1e-9);
+    if (r.id == 1) EXPECT_NEAR(e.x_lo, 6.40, 1e-9);
+  }
+  const double z_foot = 0.2 + t * (6.38 - 6.1);
+  problem.start_left = {{6.1, 0.13, z_foot}, 0.0};
+  problem.start_right = {{6.1, -0.13, z_foot}, 0.0};
+  problem.goal.p_W = {6.9, 0.0, 0.2};
+  params.max_steps = 6;
+  const Plan plan = plan_footsteps(problem, params);
+  ASSERT_FALSE(plan.steps.empty()) << plan.message;
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  EXPECT_EQ(plan.steps.back().region_id, 1);
+  for (const PlannedStep& s : plan.steps)
+    EXPECT_TRUE(s.p_W.x() + 0.125 <= 6.36 + 1e-6 || s.p_W.x() - 0.125 >= 6.40 - 1e-6)
+        << foot_name(s.foot) << " foot at x " << s.p_W.x() << " straddles the crease";
+}
+
+TEST(RegionMargins, CoplanarAndStackedNeighboursAreNotCrease) {
+  // Two overlapping pieces of one nearly level face (1.5° apart: segmentation noise) keep
+  // their overlap; a block on the ground still cuts the ground.
+  PlannerParams params;
+  const double t = std::tan(1.5 * M_PI / 180.0);
+  std::vector<std::string> notes;
+  const auto regions = preprocess_regions({sloped(0, 0.0, 1.0, -0.1, 0.5, 0.2, 0.0, -t), sloped(1, 0.0, 1.0, -0.5, 0.1, 0.2, 0.0, t)},
+                                          params, &notes);
+  ASSERT_EQ(regions.size(), 2u);
+  EXPECT_NEAR(extent_of(regions[0]).y_lo, -0.1, 1e-9);
+  EXPECT_NEAR(extent_of(regions[1]).y_hi, 0.1, 1e-9);
 }
 
 }  // namespace

@@ -21,6 +21,12 @@ inline double wrap_pi(double a) {
 /// path and the Bonmin model must tighten by the same amount.
 double sector_chord_error(double sector_rad);
 
+/// `poly` (convex, either orientation) clipped by the half-plane a·p <= b into *out
+/// (Sutherland–Hodgman, one edge); *out keeps its capacity, so a caller reusing it clips
+/// without allocating.
+void clip_halfplane(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& a, double b,
+                    std::vector<Eigen::Vector2d>* out);
+
 /// validate_plan on already preprocessed regions (the planner calls it on every leaf).
 std::string validate_plan_on(const std::vector<Region>& regions, const Problem& problem,
                              const PlannerParams& params, const std::vector<PlannedStep>& steps,

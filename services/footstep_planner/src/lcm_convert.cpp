@@ -3,6 +3,9 @@
 #include "foothold/common/geometry.hpp"
 #include "foothold/common/validate.hpp"
 
+#include "internal.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -27,18 +30,10 @@ FootPose foot_from(const drc::footstep_t& step) {
 
 // The polygon {p : A p <= b} (2 columns) clipped out of a 200 m box, counter-clockwise.
 std::vector<Eigen::Vector2d> polygon_from_halfplanes(const std::vector<Eigen::Vector3d>& rows) {
-  std::vector<Eigen::Vector2d> poly = {{-100, -100}, {100, -100}, {100, 100}, {-100, 100}};
+  std::vector<Eigen::Vector2d> poly = {{-100, -100}, {100, -100}, {100, 100}, {-100, 100}}, out;
   for (const auto& r : rows) {
-    std::vector<Eigen::Vector2d> out;
-    const Eigen::Vector2d a = r.head<2>();
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const Eigen::Vector2d& p = poly[i];
-      const Eigen::Vector2d& q = poly[(i + 1) % poly.size()];
-      const double fp = a.dot(p) - r.z(), fq = a.dot(q) - r.z();
-      if (fp <= 0) out.push_back(p);
-      if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) out.push_back(p + (q - p) * (fp / (fp - fq)));
-    }
-    poly = std::move(out);
+    clip_halfplane(poly, r.head<2>(), r.z(), &out);
+    poly.swap(out);
     if (poly.size() < 3) return {};
   }
   return poly;
@@ -117,7 +112,8 @@ Problem problem_from_request(const drc::footstep_plan_request_t& req, const Plan
   return problem;
 }
 
-drc::footstep_plan_t plan_to_message(const drc::footstep_plan_request_t& req, const Problem& problem, const Plan& plan) {
+drc::footstep_plan_t plan_to_message(const drc::footstep_plan_request_t& req, const Problem& problem, const Plan& plan,
+                                     const SwingOptions& swing) {
   drc::footstep_plan_t msg{};
   msg.utime = req.utime;
   msg.params = req.params;
@@ -129,17 +125,23 @@ drc::footstep_plan_t plan_to_message(const drc::footstep_plan_request_t& req, co
     for (const auto& s : plan.steps) (s.foot == Foot::kLeft ? l : r) = s.p_W;
     miss = std::max(1e-3, (0.5 * (l + r) - problem.goal.p_W).head<2>().norm());
   }
+  const std::vector<SwingProfile> profiles = swing_profiles(problem, plan.steps, swing);
   int id = 0;
-  for (const PlannedStep& s : plan.steps) {
+  for (size_t k = 0; k < plan.steps.size(); ++k) {
+    const PlannedStep& s = plan.steps[k];
+    const SwingProfile& profile = profiles[k];
     drc::footstep_t f{};
     f.utime = req.utime;
     f.pos = to_position_3d(make_isometry(s.p_W.x(), s.p_W.y(), s.p_W.z(), s.rpy_rad.x(), s.rpy_rad.y(), s.rpy_rad.z()));
     f.id = id++;
     f.is_right_foot = s.foot == Foot::kRight;
     f.is_in_contact = false;  // a step to take; in-contact footsteps are the starting stance
-    f.num_terrain_pts = 0;
+    f.num_terrain_pts = static_cast<int32_t>(profile.path_dist_m.size());
+    f.terrain_path_dist = profile.path_dist_m;
+    f.terrain_height = profile.height_m;
     f.infeasibility = miss;
     f.params = req.default_step_params;
+    f.params.step_height = std::max(f.params.step_height, static_cast<float>(profile.apex_height_m));
     msg.footsteps.push_back(f);
     msg.iris_region_assignments.push_back(s.region_id);
   }

@@ -55,4 +55,17 @@ PlannerParams params_from_config(const Config& c) {
   return p;
 }
 
+SwingOptions swing_options_from_config(const Config& c, const PlannerParams& params) {
+  SwingOptions o;
+  o.foot_length_m = params.foot_length_m;
+  o.foot_width_m = params.foot_width_m;
+  auto margin = [&](const char* key, double* value) {
+    *value = c.get<double>(key, *value);
+    if (!(*value >= 0.0) || *value > 0.3) c.fail(key, "expected a length in [0, 0.3] m");
+  };
+  margin("swing.clearance_m", &o.clearance_m);
+  margin("swing.sole_margin_m", &o.sole_margin_m);
+  return o;
+}
+
 }  // namespace foothold::footstep_planner

@@ -22,21 +22,26 @@ namespace {
 
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-// Clips a convex polygon by the half-plane a·p <= b (Sutherland–Hodgman, one edge).
 std::vector<Eigen::Vector2d> clip(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& a, double b) {
   std::vector<Eigen::Vector2d> out;
+  clip_halfplane(poly, a, b, &out);
+  return out;
+}
+
+}  // namespace
+
+void clip_halfplane(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& a, double b,
+                    std::vector<Eigen::Vector2d>* out) {
+  out->clear();
   const size_t n = poly.size();
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d& p = poly[i];
     const Eigen::Vector2d& q = poly[(i + 1) % n];
     const double fp = a.dot(p) - b, fq = a.dot(q) - b;
-    if (fp <= 0) out.push_back(p);
-    if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) out.push_back(p + (q - p) * (fp / (fp - fq)));
+    if (fp <= 0) out->push_back(p);
+    if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) out->push_back(p + (q - p) * (fp / (fp - fq)));
   }
-  return out;
 }
-
-}  // namespace
 
 double Region::signed_distance(const Eigen::Vector2d& p) const {
   double worst = -1e300;
@@ -252,7 +257,38 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
   // Terrain above a region (a block standing on the ground, a barrier's top over its
   // ledge) is solid between the two: those parts of the lower region cannot be stepped on,
   // nor the obstacle_margin_m around them (a segmented top lies inside the true edges).
+  //
+  // Two faces of different tilt meeting at a crease (the DRC peak's ridge between halves
+  // rolled ±8°, a ramp meeting a flat pallet) are not stacked, but segmented regions leak
+  // across the crease by several centimetres, each claiming the other's face on its own
+  // plane: a foot there stands on the wrong plane and loses support. Where two such
+  // regions overlap at about the same height, the crease is the line where their planes
+  // meet; each keeps only its own side of it, obstacle_margin_m away.
   const double kClearance_m = 0.02, kRobotHeight_m = 2.0;
+  const double kCreaseTilt_rad = 5.0 * M_PI / 180.0, kCreaseHeight_m = 0.05;
+  auto crease_side = [&](const Surface& base, const Surface& other, Eigen::Vector2d* a, double* b) {
+    if (!other.walkable || base.plane_W.head<3>().dot(other.plane_W.head<3>()) > std::cos(kCreaseTilt_rad)) return false;
+    std::vector<Eigen::Vector2d> overlap = base.polygon_xy;
+    std::vector<double> off;
+    const auto normals = edge_normals(other.polygon_xy, &off);
+    for (size_t e = 0; e < normals.size() && overlap.size() >= 3; ++e) overlap = clip(overlap, normals[e], off[e]);
+    if (overlap.size() < 3) return false;
+    for (const auto& v : overlap)
+      if (std::abs(other.height(v) - base.height(v)) > kCreaseHeight_m) return false;
+    // base.height - other.height = g·p + g0 vanishes on the crease; base's own side is the
+    // one its polygon's centroid lies on.
+    const Eigen::Vector4d& n = base.plane_W;
+    const Eigen::Vector4d& m = other.plane_W;
+    const Eigen::Vector2d g(m[0] / m[2] - n[0] / n[2], m[1] / m[2] - n[1] / n[2]);
+    const double g0 = m[3] / m[2] - n[3] / n[2];
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    for (const auto& v : base.polygon_xy) centroid += v;
+    centroid /= static_cast<double>(base.polygon_xy.size());
+    const double side = g.dot(centroid) + g0 >= 0.0 ? 1.0 : -1.0;
+    *a = -side * g;
+    *b = side * g0 - params.obstacle_margin_m * g.norm();
+    return true;
+  };
   std::vector<Region> out;
   const double half_width = 0.5 * params.foot_width_m;
   for (size_t i = 0; i < surfaces.size(); ++i) {
@@ -262,14 +298,22 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
     for (size_t k = 0; k < surfaces.size(); ++k) {
       if (k == i || !usable[k]) continue;
       const Surface& top = surfaces[k];
-      double above_min = 1e300, above_max = -1e300;
-      for (const auto& v : top.polygon_xy) {
-        const double dz = top.height(v) - base.height(v);
-        above_min = std::min(above_min, dz);
-        above_max = std::max(above_max, dz);
-      }
+      double above_min = 1e300;
+      for (const auto& v : top.polygon_xy) above_min = std::min(above_min, top.height(v) - base.height(v));
       // A face through the region (a box side) or far above it does not block it.
-      if (above_min < kClearance_m || above_min > kRobotHeight_m) continue;
+      const bool stacked = above_min >= kClearance_m && above_min <= kRobotHeight_m;
+      Eigen::Vector2d crease_a;
+      double crease_b;
+      if (!stacked) {
+        if (!crease_side(base, top, &crease_a, &crease_b)) continue;
+        std::vector<std::vector<Eigen::Vector2d>> kept_side;
+        for (const auto& piece : pieces) {
+          std::vector<Eigen::Vector2d> half = clip(piece, crease_a, crease_b);
+          if (half.size() >= 3) kept_side.push_back(std::move(half));
+        }
+        pieces = std::move(kept_side);
+        continue;
+      }
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
         std::vector<double> off;

@@ -12,9 +12,13 @@
 //    infeasibility is 0 for a plan that reaches the goal; for a partial plan (status
 //    infeasible / timeout with steps) it is the distance in metres by which the plan's
 //    final stance misses the goal. An empty response means no plan.
+//  * Each step carries the terrain under its swing (terrain_path_dist / terrain_height,
+//    see swing_profile.hpp) and params.step_height raised from the request's default to
+//    the apex that clears it.
 #pragma once
 
 #include "foothold/footstep_planner/planner.hpp"
+#include "foothold/footstep_planner/swing_profile.hpp"
 
 #include <drc/footstep_plan_request_t.hpp>
 #include <drc/footstep_plan_t.hpp>
@@ -26,8 +30,9 @@ namespace foothold::footstep_planner {
 Problem problem_from_request(const drc::footstep_plan_request_t& request, const PlannerParams& defaults,
                              PlannerParams* params);
 
-/// Plan -> response, with iris_region_assignments indexing the request's iris_regions.
+/// Plan -> response, with iris_region_assignments indexing the request's iris_regions and
+/// each step's swing profile over the problem's regions.
 drc::footstep_plan_t plan_to_message(const drc::footstep_plan_request_t& request, const Problem& problem,
-                                     const Plan& plan);
+                                     const Plan& plan, const SwingOptions& swing = {});
 
 }  // namespace foothold::footstep_planner

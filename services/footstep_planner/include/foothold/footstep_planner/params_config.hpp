@@ -2,6 +2,7 @@
 #pragma once
 
 #include "foothold/common/config.hpp"
+#include "foothold/footstep_planner/swing_profile.hpp"
 #include "foothold/footstep_planner/types.hpp"
 
 namespace foothold::footstep_planner {
@@ -9,5 +10,9 @@ namespace foothold::footstep_planner {
 /// Reads every present key over the defaults; throws ConfigError naming file and key on a
 /// bad value (wrong type, non-positive length, inconsistent widths).
 PlannerParams params_from_config(const Config& config);
+
+/// Swing options from the `swing:` section (clearance_m, sole_margin_m), the sole's size
+/// from `params`.
+SwingOptions swing_options_from_config(const Config& config, const PlannerParams& params);
 
 }  // namespace foothold::footstep_planner
