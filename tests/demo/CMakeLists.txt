@@ -19,3 +19,11 @@ add_test(NAME test_demo_walks_stairs
 set_tests_properties(test_demo_walks_stairs PROPERTIES
   TIMEOUT 480 RUN_SERIAL TRUE LABELS "e2e;long"
   ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
+
+# The main job's default course (DRC-finals-like pallets: a 10° ramp, the peak's two halves
+# rolled ±8°, a flat top, a 15° ramp down) at 4 s steps: about 5 minutes, labelled "long".
+add_test(NAME test_demo_walks_drc_course
+  COMMAND "${CMAKE_SOURCE_DIR}/scripts/demo" --timeout 600)
+set_tests_properties(test_demo_walks_drc_course PROPERTIES
+  TIMEOUT 840 RUN_SERIAL TRUE LABELS "e2e;long"
+  ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
