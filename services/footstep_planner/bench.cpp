@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -20,18 +21,29 @@ namespace {
 struct Figures {
   Plan plan;
   double p50 = 0, p95 = 0;
+  double cpu_p50 = 0;  // process CPU time: on a loaded machine it varies far less than wall time
 };
+
+double cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 Figures measure(const Problem& problem, const PlannerParams& params, int repeats,
                 const std::vector<PlannedStep>* previous = nullptr) {
-  std::vector<double> ms;
+  std::vector<double> ms, cpu;
   Figures f;
   for (int i = 0; i < repeats; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpu_ms();
     f.plan = plan_footsteps(problem, params, previous);
+    cpu.push_back(cpu_ms() - c0);
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
+  std::sort(cpu.begin(), cpu.end());
+  f.cpu_p50 = cpu[cpu.size() / 2];
   f.p50 = ms[ms.size() / 2];
   f.p95 = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
   return f;
@@ -39,10 +51,10 @@ Figures measure(const Problem& problem, const PlannerParams& params, int repeats
 
 void print(const char* name, size_t regions, const Figures& f) {
   const std::string why = f.plan.message.substr(0, 60);
-  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %4ld %9.2f %9.2f  %s\n", name, regions,
+  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %4ld %9.2f %9.2f %9.2f  %s\n", name, regions,
               status_name(f.plan.status), f.plan.steps.size(), f.plan.cost, f.plan.gap, f.plan.nodes,
               f.plan.nodes ? double(f.plan.qp_iterations) / f.plan.nodes : 0.0, f.plan.qp_failures, f.p50, f.p95,
-              why.c_str());
+              f.cpu_p50, why.c_str());
 }
 
 // The robot has taken the plan's first step: the stance is the other start foot and step 1.
@@ -65,8 +77,8 @@ int main(int argc, char** argv) {
   // "rounded": the rounded-box reach model instead of the lens (see README).
   params.rounded_reach = argc > 4 && std::string(argv[4]) == "rounded";
   params.timeout_s = 1.0;
-  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
-              "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms");
+  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
+              "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
   using scenes::Named;
   std::vector<Named> problems = scenes::benchmark_set();
   problems.push_back({"peak pallet 0.3 m, up", scenes::peak_pallet(0.3, false)});
@@ -83,8 +95,8 @@ int main(int argc, char** argv) {
       print("  re-plan after 1 step, cold", n.problem.regions.size(), cold);
     }
   }
-  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",
-              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms");
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",
+              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
   PlannerParams ihmc = params;
   ihmc.max_steps = 40;
   ihmc.timeout_s = 2.0;

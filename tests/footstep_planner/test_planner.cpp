@@ -88,6 +88,9 @@ TEST(Planner, StairsDown) {
   const Plan plan = plan_footsteps(p, params);
   expect_reaches_goal(p, params, plan);
   EXPECT_NEAR(plan.steps.back().p_W.z(), 0.0, 1e-6);
+  // Heights on the relaxed steps follow the stairs (hull cuts), so the bound is close
+  // (proven in about 0.9 s of CPU here; gap 5 % at 1 s before).
+  EXPECT_LT(plan.gap, 0.05);
 }
 
 TEST(Planner, SteppingStones) {
@@ -99,6 +102,9 @@ TEST(Planner, SteppingStones) {
   int on_stones = 0;
   for (const auto& s : plan.steps) on_stones += (s.region_id >= 1 && s.region_id <= 12);
   EXPECT_GE(on_stones, 4);
+  // Proven, not just found: the last two steps' regions are branched on first, so the
+  // bound sees where the goal stance can stand (about 0.9 s of CPU here; gap 0.66 before).
+  EXPECT_EQ(plan.status, PlanStatus::kOptimal) << "gap " << plan.gap;
 }
 
 TEST(Planner, TiltedBlocks) {
@@ -114,6 +120,9 @@ TEST(Planner, TiltedBlocks) {
     EXPECT_LT(std::abs(s.rpy_rad.y()), 0.25);
   }
   EXPECT_TRUE(tilted) << "the blocks span the whole way: some step must stand on a tilted top";
+  // The bound closes in on the plan (1.5 % at 3 s here; it stayed near 77 % while the
+  // last steps were relaxed until the end of each dive).
+  EXPECT_LT(plan.gap, 0.1);
 }
 
 TEST(Planner, StepsOverAGap) {

@@ -17,7 +17,9 @@
 //  * Number of steps: each (lead foot, n) is its own sub-problem, equivalent to monotone
 //    trim binaries; the step cost is the reward of a trimmed step.
 // Relaxation at a node (steps assigned in order 1..k): an unassigned step's centre lies in
-// the bounding box of the regions it can still reach, its z in their height range, its θ
+// the bounding box of the regions it can still reach, its z in their height range and
+// under / over the sloped edges of their hull in (distance along the walk, z) and (distance
+// across it, z), so height follows position as on the terrain; its θ
 // in the interval reachable through the yaw limits and (c, s) in the convex hull of the
 // arc over every sector a child may pick; reach uses the same (c, s), plus the reach set's
 // support over the yaw interval. Every child's feasible set lies inside its parent's, so
@@ -42,6 +44,7 @@ constexpr int kNv = 6;  // variables per step
 enum Quantity { kX = 0, kY, kZ, kYaw, kC, kS };
 constexpr int kPolygonSides = 16;
 constexpr int kUnassigned = INT_MIN;
+constexpr int kFinalFirstRegions = 24;
 const double kInf = std::numeric_limits<double>::infinity();
 
 struct Assignment {
@@ -51,7 +54,7 @@ struct Assignment {
 
 struct Node {
   int problem = 0;
-  std::vector<Assignment> assigned;  // prefix 1..k assigned
+  std::vector<Assignment> assigned;  // a prefix, and perhaps the final step's region
   double lower_bound = -kInf;
 };
 
@@ -64,6 +67,21 @@ struct SubProblem {
 
 struct Fixed {
   double v[kNv];
+};
+
+// a·p + c·z <= h for a step's centre p (xy) and height z.
+struct HeightCut {
+  Eigen::Vector2d a;
+  double c;
+  double h;
+};
+
+struct Candidates {
+  bool ready = false;
+  int count = 0;  // regions the step may still use
+  Eigen::Vector2d lo, hi;  // their foot-centre boxes' bounding box
+  double zlo = 0, zhi = 0;
+  std::vector<HeightCut> cuts;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -186,6 +204,10 @@ class Search {
     region_dist_.assign(nr * nr, 0.0);
     for (int a = 0; a < nr; ++a)
       for (int b = 0; b < nr; ++b) region_dist_[a * nr + b] = box_distance(regions[a], regions[b]);
+    {
+      const Eigen::Vector2d d = problem.goal.p_W.head<2>() - 0.5 * (problem.start_left.p_W + problem.start_right.p_W).head<2>();
+      if (d.norm() > 0.1) walk_dir_ = d.normalized();
+    }
     // Hops from each region to the goal's region(s) in the region graph: dives head for
     // regions that lead to the goal rather than for the nearest one on a straight line.
     hops_to_goal_.assign(nr, -1);
@@ -281,7 +303,7 @@ class Search {
     // Per step: physical quantities as linear forms of the variables.
     phys_.resize(n + 1);
     intervals_.resize(n + 1);
-    int last = 0;  // last assigned step (0 = start)
+    int last = 0;  // the last step before j with region and sector assigned (0 = start)
     for (int j = 1; j <= n; ++j) {
       const int b = kNv * (j - 1);
       LinearForm* q = phys_[j].q;
@@ -316,7 +338,6 @@ class Search {
         qp.add_diagonal(b + kS, 1e-6);
       }
       for (int i = 0; i < kNv; ++i) qp.add_diagonal(b + i, 1e-9);
-      if (a.region >= 0 && a.sector != kUnassigned) last = j;
     }
     // Yaw intervals propagated from the start through the yaw-change limits and, where
     // assigned, intersected with the sector: a child's intervals then always lie inside
@@ -415,9 +436,38 @@ class Search {
       if (a.region >= 0) {
         const Region& r = regions_[a.region];
         const double e_here = a.sector != kUnassigned ? e_ : 0.0;
+        // With the sector's chord, n·M(θ)κ is linear in θ, so a corner whose value is at or
+        // below another corner's at both ends of the step's yaw interval can never bind
+        // first (all corners have the same |κ|, hence the same tightened offset): its row is
+        // implied and left out. The feasible set stays exactly the same; for a rectangle about 2
+        // of the 4 corners remain per edge.
+        Eigen::Vector2d chord_lo = Eigen::Vector2d::Zero(), chord_hi = Eigen::Vector2d::Zero();
+        if (a.sector != kUnassigned) {
+          const double slo = sector_lo(a.sector), shi = sector_hi(a.sector);
+          const double gc = (std::cos(shi) - std::cos(slo)) / w_, gs = (std::sin(shi) - std::sin(slo)) / w_;
+          const double t0 = intervals_[j].first, t1 = intervals_[j].second;
+          chord_lo = Eigen::Vector2d(std::cos(slo) + gc * (t0 - slo), std::sin(slo) + gs * (t0 - slo));
+          chord_hi = Eigen::Vector2d(std::cos(slo) + gc * (t1 - slo), std::sin(slo) + gs * (t1 - slo));
+        }
+        auto corner_value = [](const Eigen::Vector2d& nv, const Eigen::Vector2d& k, const Eigen::Vector2d& cs) {
+          return nv.x() * (cs.x() * k.x() - cs.y() * k.y()) + nv.y() * (cs.y() * k.x() + cs.x() * k.y());
+        };
         for (size_t ed = 0; ed < r.normals_xy.size(); ++ed) {
           const Eigen::Vector2d& nv = r.normals_xy[ed];
-          for (const Eigen::Vector2d& k : corner_) {
+          for (int ki = 0; ki < 4; ++ki) {
+            const Eigen::Vector2d& k = corner_[ki];
+            if (a.sector != kUnassigned) {
+              const double vlo = corner_value(nv, k, chord_lo), vhi = corner_value(nv, k, chord_hi);
+              bool implied = false;
+              for (int kj = 0; kj < 4 && !implied; ++kj) {
+                if (kj == ki) continue;
+                const double wlo = corner_value(nv, corner_[kj], chord_lo), whi = corner_value(nv, corner_[kj], chord_hi);
+                const bool dominates = wlo >= vlo && whi >= vhi;
+                const bool strictly = wlo > vlo || whi > vhi;
+                implied = dominates && (strictly || kj < ki);
+              }
+              if (implied) continue;
+            }
             LinearForm f;
             axpy(f, nv.x(), sp, j, kX);
             axpy(f, nv.y(), sp, j, kY);
@@ -433,22 +483,19 @@ class Search {
           }
         }
       } else {
-        Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
-        double zlo = kInf, zhi = -kInf;
-        int count = 0;
-        const int steps_away = j - last;
-        for (int r = 0; r < static_cast<int>(regions_.size()); ++r) {
-          if (!reachable(sp, as, last, r, steps_away)) continue;
-          ++count;
-          lo = lo.cwiseMin(regions_[r].lo_xy);
-          hi = hi.cwiseMax(regions_[r].hi_xy);
-          zlo = std::min(zlo, regions_[r].z_min);
-          zhi = std::max(zhi, regions_[r].z_max);
+        const Candidates& cand = candidates(sp, as, last, j - last);
+        if (cand.count == 0) return false;
+        bound(qp, sp, j, kX, cand.lo.x(), cand.hi.x());
+        bound(qp, sp, j, kY, cand.lo.y(), cand.hi.y());
+        bound(qp, sp, j, kZ, cand.zlo, cand.zhi);
+        for (const HeightCut& cut : cand.cuts) {
+          LinearForm f;
+          axpy(f, cut.a.x(), sp, j, kX);
+          axpy(f, cut.a.y(), sp, j, kY);
+          axpy(f, cut.c, sp, j, kZ);
+          f.constant -= cut.h;
+          qp.add_constraint(f);
         }
-        if (count == 0) return false;
-        bound(qp, sp, j, kX, lo.x(), hi.x());
-        bound(qp, sp, j, kY, lo.y(), hi.y());
-        bound(qp, sp, j, kZ, zlo, zhi);
       }
       // Yaw sector or interval, and the hull of the arc for unassigned (c, s).
       bound(qp, sp, j, kYaw, intervals_[j].first, intervals_[j].second);
@@ -515,6 +562,7 @@ class Search {
       qp.add_square(ry, wt[1]);
       qp.add_square(rz, wt[2]);
       qp.add_square(ryaw, wt[5]);
+      if (a.region >= 0 && a.sector != kUnassigned) last = j;
     }
     // Goal terms on the last two feet.
     for (int j = std::max(0, n - 1); j <= n; ++j) {
@@ -549,33 +597,75 @@ class Search {
   }
   double yaw(const std::vector<double>& v, int j) const { return phys_[j].q[kYaw].eval(v.data()); }
 
-  /// Children of a node whose steps 1..k are assigned, best first.
+  /// The step (0-based) a node branches on, or -1 at a leaf. The last two steps' regions
+  /// are chosen first: they carry the goal terms, and until they stand on regions the
+  /// relaxation lets them sit at the goal at whatever height is cheapest (tilted blocks: gap
+  /// 79 % → 3 % at the 1 s deadline; 4 × 3 stones, 17 regions, proven in under 1 s). Not
+  /// when either may use more than kFinalFirstRegions regions: that many branches near the
+  /// root cost more than they prove (7 × 4 stones, 30 regions: proven in 0.8 s in order, not
+  /// within 1 s final-first). Then steps in order, each step's sector with its region (or
+  /// the sector alone, for a step whose region was chosen ahead).
+  int branch_index(const SubProblem& sp, const std::vector<Assignment>& as) {
+    int first = 0;
+    while (first < sp.n && as[first].region >= 0 && as[first].sector != kUnassigned) ++first;
+    if (first == sp.n) return -1;
+    if (final_first_ && first < sp.n - 2) {
+      const int steps = sp.n - first;  // from step `first` (0 = start) to the final step
+      const int last_count = candidates(sp, as, first, steps).count;
+      const int before_count = candidates(sp, as, first, steps - 1).count;
+      // With one region each there is nothing to choose ahead: the extra node would only
+      // repeat its parent's relaxation.
+      if (last_count <= kFinalFirstRegions && before_count <= kFinalFirstRegions &&
+          std::max(last_count, before_count) > 1) {
+        if (as[sp.n - 1].region < 0) return sp.n - 1;
+        if (as[sp.n - 2].region < 0) return sp.n - 2;
+      }
+    }
+    return first;
+  }
+
+  /// Whether branch_index may choose the last two regions first: only for searches that
+  /// prove optimality towards a goal on a region (a window aimed at a corridor waypoint wants
+  /// its first plan fast, and with the goal on no region the relaxation sits beside it anyway).
+  void set_final_first(bool on) { final_first_ = on; }
+
+  /// Children of a node on step index `k` (from branch_index), best first.
   void children(const SubProblem& sp, const std::vector<Assignment>& as, int k, const std::vector<double>& v,
                 std::vector<Assignment>* out) {
     out->clear();
     const int j = k + 1;
+    int prev = k;  // the last step before j with region and sector (0 = start)
+    while (prev > 0 && (as[prev - 1].region < 0 || as[prev - 1].sector == kUnassigned)) --prev;
+    const bool region_only = as[k].region < 0 && prev < k;  // the final step ahead of the others
     double lo, hi;
-    if (k == 0) {
+    if (prev == 0) {
       lo = hi = fixed_pose(sp, 0).v[kYaw];
     } else {
-      lo = sector_lo(as[k - 1].sector);
-      hi = sector_hi(as[k - 1].sector);
+      lo = sector_lo(as[prev - 1].sector);
+      hi = sector_hi(as[prev - 1].sector);
     }
-    double dmin, dmax;
-    yaw_limits(foot_of(sp, j), &dmin, &dmax);
-    lo += dmin;
-    hi += dmax;
+    for (int i = prev + 1; i <= j; ++i) {
+      double dmin, dmax;
+      yaw_limits(foot_of(sp, i), &dmin, &dmax);
+      lo += dmin;
+      hi += dmax;
+    }
     const Eigen::Vector2d p = position(v, j).head<2>();
     const double theta = yaw(v, j);
     scored_.clear();
     for (int r = 0; r < static_cast<int>(regions_.size()); ++r) {
-      if (!reachable(sp, as, k, r, 1)) continue;
+      if (as[k].region >= 0 ? r != as[k].region : !reachable(sp, as, prev, r, j - prev)) continue;
       const double hop_m = hops_to_goal_[r] >= 0 ? 0.3 * hops_to_goal_[r] : 100.0;
       const double dist = regions_[r].signed_distance(p) + (any_hops_ ? hop_m : 0.0);
+      const bool seeded_region = !sp.seed.empty() && sp.seed[j - 1].region == r;
+      if (region_only) {
+        scored_.push_back({seeded_region ? -kInf : dist, {r, kUnassigned}});
+        continue;
+      }
       for (int s = sector_of(lo); s <= sector_of(hi); ++s) {
         if (sector_hi(s) < lo || sector_lo(s) > hi) continue;
         double score = dist + 0.05 * std::abs(theta - 0.5 * (sector_lo(s) + sector_hi(s))) / w_;
-        if (!sp.seed.empty() && sp.seed[j - 1].region == r && sp.seed[j - 1].sector == s) score = -kInf;
+        if (seeded_region && sp.seed[j - 1].sector == s) score = -kInf;
         scored_.push_back({score, {r, s}});
       }
     }
@@ -690,6 +780,105 @@ class Search {
     return std::hypot(dx, dy);
   }
 
+  /// The regions an unassigned step `steps` after step `from` may still use, summarised as
+  /// the relaxation's constraints on that step; cached, since they depend on `from`'s region
+  /// (or start foot) and `steps` only.
+  const Candidates& candidates(const SubProblem& sp, const std::vector<Assignment>& as, int from, int steps) {
+    const int nr = static_cast<int>(regions_.size());
+    const int key = from == 0 ? nr + (sp.lead == Foot::kLeft ? 0 : 1) : as[from - 1].region;
+    const size_t slot = static_cast<size_t>(key) * (params_.max_steps + 1) + steps;
+    if (candidates_.size() < static_cast<size_t>(nr + 2) * (params_.max_steps + 1))
+      candidates_.resize(static_cast<size_t>(nr + 2) * (params_.max_steps + 1));
+    Candidates& c = candidates_[slot];
+    if (c.ready) return c;
+    c.ready = true;
+    c.lo = Eigen::Vector2d(kInf, kInf);
+    c.hi = -c.lo;
+    c.zlo = kInf;
+    c.zhi = -kInf;
+    std::vector<Eigen::Vector2d> along, across;  // (u·p, z) and (u⊥·p, z) of the regions' vertices
+    for (int r = 0; r < nr; ++r) {
+      if (!reachable(sp, as, from, r, steps)) continue;
+      const Region& reg = regions_[r];
+      ++c.count;
+      c.lo = c.lo.cwiseMin(reg.lo_xy);
+      c.hi = c.hi.cwiseMax(reg.hi_xy);
+      c.zlo = std::min(c.zlo, reg.z_min);
+      c.zhi = std::max(c.zhi, reg.z_max);
+      for (const Eigen::Vector2d& v : centre_polygon(r)) {
+        const double z = reg.height(v.x(), v.y());
+        along.emplace_back(walk_dir_.dot(v), z);
+        across.emplace_back(-walk_dir_.y() * v.x() + walk_dir_.x() * v.y(), z);
+      }
+    }
+    if (c.count == 0 || c.zhi - c.zlo < 1e-6) return c;
+    // The step's (u·p, z) lies on one of these regions, so inside the hull of their
+    // vertices' projections: its sloped edges tie the step's height to where it stands
+    // (without them the relaxation leaves every unassigned step at whatever height is
+    // cheapest, and the height-change cost of stairs and blocks is missing from the bound).
+    const Eigen::Vector2d u = walk_dir_, uperp(-walk_dir_.y(), walk_dir_.x());
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<Eigen::Vector2d>& pts = pass == 0 ? along : across;
+      const Eigen::Vector2d& dir = pass == 0 ? u : uperp;
+      for (const auto& e : hull_edges(pts)) {
+        // e = outward normal (n_s, n_z) and offset of an edge: n_s (dir·p) + n_z z <= h.
+        if (std::abs(e.first.y()) < 0.05 || std::abs(e.first.x()) < 1e-3) continue;  // near-vertical or flat
+        c.cuts.push_back({e.first.x() * dir, e.first.y(), e.second});
+      }
+    }
+    return c;
+  }
+
+  // Where region r can hold a foot's centre at any yaw: its polygon with every edge moved
+  // in by half the foot width (the raw polygon when that leaves nothing).
+  const std::vector<Eigen::Vector2d>& centre_polygon(int r) {
+    if (centre_polygons_.empty()) centre_polygons_.resize(regions_.size());
+    std::vector<Eigen::Vector2d>& poly = centre_polygons_[r];
+    if (!poly.empty()) return poly;
+    const Region& reg = regions_[r];
+    poly = reg.polygon_xy;
+    std::vector<Eigen::Vector2d> clipped;
+    for (size_t e = 0; e < reg.normals_xy.size() && !poly.empty(); ++e) {
+      clip_halfplane(poly, reg.normals_xy[e], reg.offsets[e] - 0.5 * params_.foot_width_m, &clipped);
+      poly.swap(clipped);
+    }
+    if (poly.empty()) poly = reg.polygon_xy;
+    return poly;
+  }
+
+  // Edges of the convex hull of `pts` (monotone chain) as outward unit normals and offsets;
+  // `pts` is reordered.
+  static std::vector<std::pair<Eigen::Vector2d, double>> hull_edges(std::vector<Eigen::Vector2d>& pts) {
+    std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    });
+    std::vector<Eigen::Vector2d> h(2 * pts.size());
+    size_t k = 0;
+    auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    };
+    for (size_t i = 0; i < pts.size(); ++i) {
+      while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 1e-12) --k;
+      h[k++] = pts[i];
+    }
+    for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+      while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 1e-12) --k;
+      h[k++] = pts[i];
+    }
+    std::vector<std::pair<Eigen::Vector2d, double>> edges;
+    if (k < 3) return edges;
+    for (size_t i = 0; i + 1 < k; ++i) {
+      const Eigen::Vector2d d = h[i + 1] - h[i];
+      if (d.norm() < 1e-9) continue;
+      const Eigen::Vector2d n = Eigen::Vector2d(d.y(), -d.x()).normalized();  // counter-clockwise hull: outward
+      // Rounding must never cut off a vertex: the offset is the largest over all points.
+      double off = -kInf;
+      for (const Eigen::Vector2d& p : pts) off = std::max(off, n.dot(p));
+      edges.push_back({n, off + 1e-9});
+    }
+    return edges;
+  }
+
   // Can region r hold a step `steps` steps after step `from` (0 = the start stance)?
   // Distances are between the regions' foot-centre boxes, so this never rejects a region
   // that a plan could use.
@@ -734,6 +923,10 @@ class Search {
   std::vector<int> hops_to_goal_;
   std::vector<int> depth_from_start_;
   bool any_hops_ = false;  // the goal lies on some region
+  Eigen::Vector2d walk_dir_ = Eigen::Vector2d::UnitX();  // start stance towards the goal
+  std::vector<Candidates> candidates_;
+  bool final_first_ = false;
+  std::vector<std::vector<Eigen::Vector2d>> centre_polygons_;
   std::vector<Phys> phys_;
   std::vector<std::pair<double, double>> intervals_;
   std::vector<std::pair<double, Assignment>> scored_;
@@ -793,6 +986,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
                            Clock::time_point deadline, bool prove) {
   WindowResult out;
   Plan& plan = out.plan;
+  search.set_final_first(prove && goal_on_region);
   std::vector<SubProblem> subs;
   for (Foot lead : {Foot::kLeft, Foot::kRight}) {
     if (problem.first_foot && lead != *problem.first_foot) continue;
@@ -913,9 +1107,8 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
       const double value = qp.objective() + c;
       if (value >= cutoff()) return solved;
-      int k = 0;
-      while (k < sp.n && node.assigned[k].region >= 0) ++k;
-      if (k == sp.n) {
+      const int k = search.branch_index(sp, node.assigned);
+      if (k < 0) {
         try_leaf(sp, node.assigned, qp.solution(), value);
         return solved;
       }
@@ -973,7 +1166,6 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     dive(std::move(node), open, true);
   }
   for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
-
   out.timed_out = timed_out;
   plan.cost = std::isfinite(incumbent) ? incumbent : 0.0;
   plan.steps = best_steps;

@@ -68,6 +68,7 @@ class BandedQp {
 
   // workspace, reused between solves
   std::vector<double> v_, s_, lam_, kkt_, kkt_backup_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
+  std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_;
   double objective_ = 0.0;
   double lower_bound_ = 0.0;
   int iterations_ = 0;
