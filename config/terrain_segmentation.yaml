@@ -40,6 +40,10 @@ segmentation:
     max_angle_deg: 10.0
     min_points: 40
     absorb_fragments: true     # merge a small neighbour (< 1/8 the size) lying within 1.5 cm of the plane
+    fragment_centroid_distance_m: 0.005   # ... and only where 8 in 10 of its points' neighbourhoods lie on that plane
+    split_creases: true        # cut adjacent regions of different tilt along the line where their planes meet
+    min_crease_angle_deg: 3.0
+    release_centroid_distance_m: 0.006    # points whose neighbourhood lies this far off the final plane are let go
   polygons:
     min_area_m2: 0.01
     min_width_m: 0.05          # narrower regions (single far scan lines) are dropped
@@ -58,3 +62,5 @@ service:
   output_channel: TERRAIN_REGIONS
   segment_every_cloud: true    # publish (request_id 0) after every new cloud
   max_cloud_points: 10000000
+  use_viewpoint: true          # fit polygons from points moved onto the plane along their beam
+  sensor_in_pelvis_m: [0.14, 0.0, 0.73]   # the beams' origin (MultiSense head) in the pelvis frame

@@ -30,6 +30,6 @@ foothold_add_gtest(test_pcd_reader
 if(TARGET foothold_multisense_sim)
   foothold_add_gtest(test_terrain_segmentation_sim
     SOURCES test_terrain_segmentation_sim.cpp
-    LIBS foothold_terrain_segmentation foothold_multisense_sim
+    LIBS foothold_terrain_segmentation_io foothold_multisense_sim
     TIMEOUT 90)
 endif()

@@ -282,6 +282,10 @@ TEST(SegmentTerrain, RefusesEmptyAndNonFiniteClouds) {
   const std::vector<Eigen::Vector3f> all_nan(1000, Eigen::Vector3f(nan, nan, nan));
   EXPECT_THROW(segment_terrain(all_nan, SegmentationOptions{}), SegmentationError);
   EXPECT_THROW(segment_terrain({{0, 0, 0}}, SegmentationOptions{}, Eigen::Vector3f::Zero()), SegmentationError);
+  EXPECT_THROW(segment_terrain({{0, 0, 0}}, SegmentationOptions{}, Eigen::Vector3f::UnitZ(), Eigen::Isometry3f::Identity(),
+                               Eigen::Vector3f(nan, 0, 1)),
+               SegmentationError)
+      << "a non-finite viewpoint";
 }
 
 TEST(SegmentTerrain, ASinglePlaneIsAllGround) {

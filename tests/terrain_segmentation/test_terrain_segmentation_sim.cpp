@@ -34,14 +34,19 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
+#include <unordered_map>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "foothold/multisense_sim/lidar.hpp"
 #include "foothold/multisense_sim/sensor_model.hpp"
 #include "foothold/multisense_sim/truth.hpp"
+#include "foothold/terrain_segmentation/options_config.hpp"
+#include "foothold/terrain_segmentation/segmentation_service.hpp"
 #include "foothold/terrain_segmentation/terrain_segmenter.hpp"
 
 namespace foothold::terrain_segmentation {
@@ -55,6 +60,10 @@ constexpr double kMinCoverage = 0.9;
 constexpr double kCell = 0.01;  // raster of the area comparisons, metres
 // The near field: where the next steps go, and where the sweep is dense.
 constexpr double kNearRange_m = 2.5;
+// The walking corridor: the footstep planner keeps the feet within about 0.6 m of the line
+// from start to goal (the courses' y = 0). The DRC pallets' outer rows (|y| 0.8 to 1.2 m)
+// lie outside it.
+constexpr double kCorridor_m = 0.8;
 
 // A top-view shape on the raster: a mask over a bounding box of cells.
 struct Shape {
@@ -148,9 +157,37 @@ struct Figures {
   int near_visible = 0, near_found = 0;  // surfaces within kNearRange_m of the sensor
   double worst_iou = 1, worst_normal_deg = 0;
   double segmentation_ms = 0;
+  // Regions on a block top within kNearRange_m: how far their polygons reach past the true
+  // face (top view), and their points whose beam hit another face.
+  int near_regions = 0;
+  double near_piece_overshoot_m = 0, near_hull_overshoot_m = 0;
+  int near_foreign_points = 0;       // beam on another face (a block top, a riser, the ground)
+  int near_across_crease_points = 0; // ... lying over another true top, over 2 cm past its own
+  // The same within kCorridor_m of the sensor's line of travel (its x axis).
+  double corridor_piece_overshoot_m = 0;
+  int corridor_across_crease_points = 0;
 };
 
-Figures evaluate_sweep(const std::string& course_file, double x, double y, double yaw_deg) {
+// Top-view distance from p to a convex CCW polygon (0 inside).
+double distance_outside(const Eigen::Vector2d& p, const std::vector<Eigen::Vector3d>& polygon) {
+  bool inside = true;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const Eigen::Vector2d a = polygon[i].head<2>(), b = polygon[(i + 1) % polygon.size()].head<2>();
+    const Eigen::Vector2d e = b - a;
+    if (e.x() * (p - a).y() - e.y() * (p - a).x() < 0) inside = false;
+    const double t = std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-18), 0.0, 1.0);
+    best = std::min(best, (a + t * e - p).norm());
+  }
+  return inside ? 0.0 : best;
+}
+
+// A return's true surface: an index into the true surfaces, or these.
+constexpr int kOtherFace = -3;  // a riser or side face (not walkable)
+constexpr int kNoTruth = -4;
+
+Figures evaluate_sweep(const std::string& course_file, double x, double y, double yaw_deg,
+                       const SegmentationOptions& options = SegmentationOptions{}, bool with_viewpoint = true) {
   const terrain::World world(terrain::load_course(config_path("terrain/" + course_file)));
   const fm::SimOptions sim = fm::SimOptions::defaults();
   const Eigen::Isometry3d X_WS = fm::stance_on_course(world, sim.robot, x, y, yaw_deg * kPi / 180.0);
@@ -201,23 +238,57 @@ Figures evaluate_sweep(const std::string& course_file, double x, double y, doubl
     for (int f : surfaces[s].faces) surface_of_face[{faces[f].box, faces[f].face}] = static_cast<int>(s);
   }
   std::vector<Eigen::Vector3f> cloud;
+  std::vector<int> truth;  // per return: its true surface, kOtherFace
   for (const fm::ScanLine& line : sweep) {
     for (std::size_t b = 0; b < line.labels.size(); ++b) {
       if (line.labels[b] != fm::kSurface) continue;
       cloud.push_back(line.points_W[b]);
       const auto it = surface_of_face.find({line.hit_box[b], line.hit_box[b] < 0 ? -1 : int(line.hit_face[b])});
+      truth.push_back(it == surface_of_face.end() ? kOtherFace : it->second);
       if (it != surface_of_face.end()) surfaces[it->second].returns.push_back(line.points_W[b].cast<double>());
     }
   }
+  // The segmentation's (downsampled) points back to the nearest return, for its truth.
+  auto cell_key = [](const Eigen::Vector3f& p, int dx, int dy, int dz) {
+    const int64_t cx = static_cast<int64_t>(std::floor(p.x() / 0.01f)) + dx;
+    const int64_t cy = static_cast<int64_t>(std::floor(p.y() / 0.01f)) + dy;
+    const int64_t cz = static_cast<int64_t>(std::floor(p.z() / 0.01f)) + dz;
+    return (cx * 73856093) ^ (cy * 19349663) ^ (cz * 83492791);
+  };
+  std::unordered_multimap<int64_t, std::size_t> returns_by_cell;
+  for (std::size_t i = 0; i < cloud.size(); ++i) returns_by_cell.emplace(cell_key(cloud[i], 0, 0, 0), i);
+  auto truth_of = [&](const Eigen::Vector3f& p) {
+    int best = kNoTruth;
+    float best_sq = 0.01f * 0.01f;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto range = returns_by_cell.equal_range(cell_key(p, dx, dy, dz));
+          for (auto it = range.first; it != range.second; ++it) {
+            const float d_sq = (cloud[it->second] - p).squaredNorm();
+            if (d_sq < best_sq) {
+              best_sq = d_sq;
+              best = truth[it->second];
+            }
+          }
+        }
+    return best;
+  };
   for (TrueSurface& s : surfaces) {
     if (s.ground || s.returns.size() < static_cast<std::size_t>(kMinReturns)) continue;
     s.coverage = Raster::overlap(s.shape, raster.discs(s.returns, 0.03)) / s.shape.area();
     s.visible = s.coverage >= kMinCoverage;
   }
 
+  // The sensor as the service takes it from the robot state (its default offset from the
+  // pelvis): the beams start within a few centimetres of it.
+  std::optional<Eigen::Vector3f> viewpoint_W;
+  if (with_viewpoint) {
+    viewpoint_W = (fm::pelvis_from_stance(sim.robot, X_WS) * ServiceOptions{}.sensor_in_pelvis_m).cast<float>();
+  }
   const auto start = std::chrono::steady_clock::now();
   const SegmentationResult result =
-      segment_terrain(cloud, SegmentationOptions{}, Eigen::Vector3f::UnitZ(), X_WS.cast<float>());
+      segment_terrain(cloud, options, Eigen::Vector3f::UnitZ(), X_WS.cast<float>(), viewpoint_W);
   Figures figures;
   figures.segmentation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
@@ -260,6 +331,58 @@ Figures evaluate_sweep(const std::string& course_file, double x, double y, doubl
                   100.0 * shared[r][s] / std::max(area, 1e-9), normal_deg);
     }
   }
+  // Edges and creases: each near region on a block top against its true faces.
+  std::vector<std::vector<uint32_t>> members(result.regions.size());
+  for (std::size_t i = 0; i < result.labels.size(); ++i) {
+    if (result.labels[i] >= 0) members[static_cast<std::size_t>(result.labels[i])].push_back(static_cast<uint32_t>(i));
+  }
+  auto outside_surface = [&](const Eigen::Vector2d& p, int s) {
+    double d = std::numeric_limits<double>::infinity();
+    for (int f : surfaces[s].faces) d = std::min(d, distance_outside(p, faces[f].hull));
+    return d;
+  };
+  for (std::size_t r = 0; r < result.regions.size(); ++r) {
+    const PlanarRegion& region = result.regions[r];
+    const int s = static_cast<int>(std::max_element(shared[r].begin(), shared[r].end()) - shared[r].begin());
+    if (surfaces[s].ground || shared[r][s] <= 0) continue;
+    if ((region.rectangle_center.cast<double>() - X_WS.translation()).head<2>().norm() > kNearRange_m) continue;
+    double piece_over = 0, hull_over = 0;
+    Eigen::Vector3f worst_vertex = Eigen::Vector3f::Zero();
+    const auto in_corridor = [&](const Eigen::Vector3f& p) {
+      return std::abs((X_WS.inverse() * p.cast<double>()).y()) <= kCorridor_m;
+    };
+    for (const Polygon3& piece : region.convex_pieces) {
+      for (const Eigen::Vector3f& v : piece) {
+        const double over = outside_surface(v.cast<double>().head<2>(), s);
+        if (over > piece_over) {
+          piece_over = over;
+          worst_vertex = v;
+        }
+        if (in_corridor(v)) figures.corridor_piece_overshoot_m = std::max(figures.corridor_piece_overshoot_m, over);
+      }
+    }
+    for (const Eigen::Vector3f& v : region.hull) hull_over = std::max(hull_over, outside_surface(v.cast<double>().head<2>(), s));
+    int foreign = 0, across = 0;
+    for (uint32_t i : members[r]) {
+      const int t = truth_of(result.points_A[i]);
+      if (t == s || t == kNoTruth) continue;
+      ++foreign;
+      const Eigen::Vector2d p = result.points_A[i].cast<double>().head<2>();
+      const bool over_another = t >= 0 && !surfaces[t].ground && outside_surface(p, s) > 0.02;
+      across += over_another;
+      figures.corridor_across_crease_points += over_another && in_corridor(result.points_A[i]);
+    }
+    ++figures.near_regions;
+    figures.near_piece_overshoot_m = std::max(figures.near_piece_overshoot_m, piece_over);
+    figures.near_hull_overshoot_m = std::max(figures.near_hull_overshoot_m, hull_over);
+    figures.near_foreign_points += foreign;
+    figures.near_across_crease_points += across;
+    std::printf("  near region %zu on surface %d (%zu points, normal %.3f %.3f): pieces reach %.1f cm past it (at %.2f %.2f %.2f), "
+                "hull %.1f cm; %d points of other faces, %d over another top\n",
+                r, s, members[r].size(), region.normal.x(), region.normal.y(), 100 * piece_over, worst_vertex.x(),
+                worst_vertex.y(), worst_vertex.z(), 100 * hull_over, foreign, across);
+  }
+
   for (std::size_t s = 0; s < surfaces.size(); ++s) {
     const TrueSurface& surface = surfaces[s];
     if (!surface.visible) continue;
@@ -306,6 +429,12 @@ Figures evaluate_sweep(const std::string& course_file, double x, double y, doubl
               100.0 * figures.found / std::max(1, figures.visible), figures.regions, figures.on_surface,
               100.0 * figures.on_surface / std::max(1, figures.regions), figures.worst_iou, figures.worst_normal_deg,
               figures.segmentation_ms);
+  std::printf("  near block-top regions: %d; polygons past the true face: pieces %.1f cm, hull %.1f cm; "
+              "%d points of other faces, %d over another top; in the corridor: pieces %.1f cm, %d points over "
+              "another top\n",
+              figures.near_regions, 100 * figures.near_piece_overshoot_m, 100 * figures.near_hull_overshoot_m,
+              figures.near_foreign_points, figures.near_across_crease_points, 100 * figures.corridor_piece_overshoot_m,
+              figures.corridor_across_crease_points);
   return figures;
 }
 
@@ -323,6 +452,55 @@ TEST(SimulatedSweep, NearSurfacesOfTheDrcCourseFromTheStart) {
 
 TEST(SimulatedSweep, NearSurfacesOfTheDrcCourseOnThePallets) {
   EXPECT_GE(evaluate_sweep("drc_finals_like.yaml", 2.6, 0.0, 0.0).near_visible, 4);
+}
+
+// The walking stack's options (config/walking/terrain_segmentation.yaml: what differs from the defaults).
+SegmentationOptions walking_options() {
+  return options_from_config(Config::load(config_path("walking/terrain_segmentation.yaml")));
+}
+
+// Creases and edges where the robot walks, with the defaults and the sensor's viewpoint as
+// the service passes it. The DRC peak: two pallets rolled 8 deg outwards meet at a ridge
+// (y = 0). Growing alone let each half run 4 to 11 cm over the other (the planner put a
+// foot across the ridge: 85.7 % support, a fall). Now no point of a region lies over the
+// other half and no convex piece reaches more than 1.5 cm past its true face.
+TEST(SimulatedSweep, DrcPeakHalvesEndAtTheRidge) {
+  const Figures f = evaluate_sweep("drc_finals_like.yaml", 2.6, 0.0, 0.0);
+  EXPECT_GE(f.near_regions, 4);
+  EXPECT_EQ(f.corridor_across_crease_points, 0);
+  EXPECT_LE(f.corridor_piece_overshoot_m, 0.015);
+}
+
+// Stair treads from mid-flight and from the landing (seen from above, noses ahead): range
+// noise spreads a tread's returns 2 to 3 cm past its edges when they are put on the plane
+// straight down; along their beams they end within 1.5 cm.
+TEST(SimulatedSweep, StairTreadsEndAtTheirEdges) {
+  for (const double x : {1.75, 3.0}) {
+    const Figures f = evaluate_sweep("stairs.yaml", x, 0.0, 0.0);
+    EXPECT_GE(f.near_regions, 3) << "from x = " << x;
+    EXPECT_LE(f.corridor_piece_overshoot_m, 0.015) << "from x = " << x;
+    EXPECT_EQ(f.corridor_across_crease_points, 0) << "from x = " << x;
+  }
+  const Figures straight_down = evaluate_sweep("stairs.yaml", 1.75, 0.0, 0.0, SegmentationOptions{}, false);
+  EXPECT_GT(straight_down.corridor_piece_overshoot_m, 0.015) << "the viewpoint no longer matters: drop it";
+}
+
+// Ascending, from the foot of the flight: not met yet. Returns at the foot of each riser
+// (1 cm up, within eps_d, their neighbourhoods on the tread) stay in the tread below and put
+// its back 2.8 cm into the riser.
+TEST(SimulatedSweep, DISABLED_StairTreadsFromTheFootOfTheFlight) {
+  const Figures f = evaluate_sweep("stairs.yaml", 0.0, 0.0, 0.0);
+  EXPECT_LE(f.corridor_piece_overshoot_m, 0.015);
+}
+
+// The same with the walking stack's overlay: not met yet. Its 3 m crop changes the growing
+// enough that the 10 deg ramp runs 29 cm onto the peak's rolled pallet along the band where
+// their heights agree (a crease the line cut cannot see: it crosses the boundary), and its
+// 10 cm alpha keeps outlying returns in the pieces (3.5 cm past the face).
+TEST(SimulatedSweep, DISABLED_DrcPeakWithTheWalkingOverlay) {
+  const Figures f = evaluate_sweep("drc_finals_like.yaml", 2.6, 0.0, 0.0, walking_options());
+  EXPECT_EQ(f.corridor_across_crease_points, 0);
+  EXPECT_LE(f.corridor_piece_overshoot_m, 0.015);
 }
 
 // The figures over whole sweeps: not met yet (see the README: regions that leak

@@ -91,6 +91,10 @@ SegmentationOptions options_from_config(const Config& config) {
   r.angle(s + "grow.max_angle_deg", &o.grow.max_angle_deg);
   r.positive(s + "grow.min_points", &o.grow.min_points);
   r.flag(s + "grow.absorb_fragments", &o.grow.absorb_fragments);
+  r.non_negative(s + "grow.fragment_centroid_distance_m", &o.grow.fragment_centroid_distance_m);
+  r.flag(s + "grow.split_creases", &o.grow.split_creases);
+  r.angle(s + "grow.min_crease_angle_deg", &o.grow.min_crease_angle_deg);
+  r.non_negative(s + "grow.release_centroid_distance_m", &o.grow.release_centroid_distance_m);
 
   r.non_negative(s + "polygons.min_area_m2", &o.polygons.min_area_m2);
   r.non_negative(s + "polygons.min_width_m", &o.polygons.min_width_m);

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <utility>
+
+#include <Eigen/Eigenvalues>
 
 #include "foothold/terrain_segmentation/planar_region.hpp"
 
@@ -15,6 +18,17 @@ constexpr int kMinPointsToRefit = 10;
 // block top took in a coplanar one beyond a lower block, through the fragments at the edges
 // between them, on the simulated lab course.)
 constexpr std::size_t kFragmentShare = 8;
+// Two regions are cut along the line where their planes meet when at least this many points
+// touch the other region, the line through those points (principal direction) runs within
+// 20 degrees of it and their centre lies within kMaxCreaseOffset_m of it: on the simulated
+// DRC peak's ridge 0.4 and 1.0 cm; where growing stopped at the distance test instead
+// (heights eps_d apart, a ramp's leak onto a rolled pallet) 2 to 3 cm.
+constexpr int kMinCreaseContacts = 10;
+const float kMinCreaseAlignmentCos = static_cast<float>(std::cos(20.0 * 3.14159265358979323846 / 180.0));
+constexpr float kMaxCreaseOffset_m = 0.015f;
+// The cut reaches this far beyond the touching stretch, and across the line this far beyond
+// where growing could have run.
+constexpr float kCreaseMargin_m = 0.05f;
 
 // The eligible points by increasing residual, ties by index: what sorting (residual, index)
 // pairs gives, from a stable radix sort on the residuals' bits (IEEE order is integer order
@@ -45,6 +59,129 @@ std::vector<uint32_t> seeds_by_residual(const std::vector<float>& residual_m, co
     order.swap(scratch);
   }
   return order;
+}
+
+// Adjacent regions: each point adds each other label among its neighbours once (a border
+// point sees one or two), then each region's short list is deduplicated: one sort of all
+// links took a fifth of a 150k-point segmentation.
+std::vector<std::vector<int>> adjacent_regions(const std::vector<int>& labels, const Neighborhoods& neighbors,
+                                               std::size_t num_regions) {
+  std::vector<std::vector<int>> adjacent(num_regions);
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const int a = labels[i];
+    if (a < 0) continue;
+    const uint32_t* ids = neighbors.of(i);
+    int seen[4] = {a, a, a, a};
+    for (int j = 0; j < neighbors.size_of(i); ++j) {
+      const int b = labels[ids[j]];
+      if (b < 0 || b == seen[0] || b == seen[1] || b == seen[2] || b == seen[3]) continue;
+      seen[j & 3] = b;
+      adjacent[static_cast<std::size_t>(a)].push_back(b);
+    }
+  }
+  for (std::vector<int>& list : adjacent) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  return adjacent;
+}
+
+// Point i's neighbourhood centroid: the point and its neighbours, all of them or (eligible
+// non-null) only the eligible ones.
+Eigen::Vector3f neighborhood_centroid(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>* eligible,
+                                      const Neighborhoods& neighbors, std::size_t i) {
+  const uint32_t* ids = neighbors.of(i);
+  const int count = neighbors.size_of(i);
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  int used = 1;
+  for (int j = 0; j < count; ++j) {
+    if (eligible && !(*eligible)[ids[j]]) continue;
+    sum += points[ids[j]] - points[i];
+    ++used;
+  }
+  return points[i] + sum / static_cast<float>(used);
+}
+
+// Two regions whose boundary runs along the line where their planes meet (a crease, like the
+// DRC peak's ridge) are cut along that line: growing let one run over the other until the
+// distance test failed (5 cm at 16 deg, 8.6 cm at 10 deg). A point on the other's side goes
+// to the other when within eps_d of its plane, else to none. A boundary that crosses the
+// line or runs beside it (a pitched ramp meeting a rolled pallet: a step along most of it,
+// the same height only where the line crosses) says nothing about where either ends: no cut.
+// boundary[r]: the points of region r with a neighbour in another region.
+void cut_along_crease(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                      const std::vector<std::vector<uint32_t>>& boundary, std::size_t a, std::size_t b, float max_distance,
+                      std::vector<GrownRegion>* regions, std::vector<int>* labels, std::vector<uint8_t>* changed) {
+  const Plane& plane_a = (*regions)[a].plane;
+  const Plane& plane_b = (*regions)[b].plane;
+  // g = height of plane b minus height of plane a (up = +z): the crease is g = 0.
+  const Eigen::Vector3f g = Eigen::Vector3f(plane_a.normal.x(), plane_a.normal.y(), plane_a.d) / plane_a.normal.z() -
+                            Eigen::Vector3f(plane_b.normal.x(), plane_b.normal.y(), plane_b.d) / plane_b.normal.z();
+  const float gradient = std::hypot(g.x(), g.y());
+  if (!(gradient > 1e-6f)) return;
+  const Eigen::Vector2f direction(-g.y() / gradient, g.x() / gradient);
+  const auto across = [&](const Eigen::Vector3f& p) { return (g.x() * p.x() + g.y() * p.y() + g.z()) / gradient; };
+  // The boundary: points of either with a neighbour in the other.
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
+  int contacts = 0;
+  float along_lo = std::numeric_limits<float>::infinity(), along_hi = -along_lo;
+  for (const std::size_t r : {a, b}) {
+    const int other = static_cast<int>(r == a ? b : a);
+    for (uint32_t m : boundary[r]) {
+      if ((*labels)[m] != static_cast<int>(r)) continue;
+      const uint32_t* ids = neighbors.of(m);
+      bool touches = false;
+      for (int j = 0; j < neighbors.size_of(m) && !touches; ++j) touches = (*labels)[ids[j]] == other;
+      if (!touches) continue;
+      ++contacts;
+      const Eigen::Vector2d q = points[m].head<2>().cast<double>();
+      sum += q;
+      sum_sq += q * q.transpose();
+      const float t = direction.dot(points[m].head<2>());
+      along_lo = std::min(along_lo, t);
+      along_hi = std::max(along_hi, t);
+    }
+  }
+  if (contacts < kMinCreaseContacts) return;
+  const Eigen::Vector2d centre = sum / contacts;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(sum_sq / contacts - centre * centre.transpose());
+  if (std::abs(solver.eigenvectors().col(1).dot(direction.cast<double>())) < kMinCreaseAlignmentCos) return;
+  if (std::abs(across(Eigen::Vector3f(static_cast<float>(centre.x()), static_cast<float>(centre.y()), 0.0f))) >
+      kMaxCreaseOffset_m) {
+    return;
+  }
+  // Growing ran at most eps_d / sin(angle) past the crease, along the stretch where they touch.
+  const float cos_ab = plane_a.normal.dot(plane_b.normal);
+  const float reach = max_distance / std::sqrt(std::max(1e-6f, 1.0f - cos_ab * cos_ab)) + kCreaseMargin_m;
+  along_lo -= kCreaseMargin_m;
+  along_hi += kCreaseMargin_m;
+  const auto in_window = [&](const Eigen::Vector3f& p, float offset) {
+    const float t = direction.dot(p.head<2>());
+    return std::abs(offset) <= reach && t >= along_lo && t <= along_hi;
+  };
+  // Each region's side: where most of its points in that window lie.
+  float side[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const std::size_t r = k == 0 ? a : b;
+    for (uint32_t m : (*regions)[r].points) {
+      if ((*labels)[m] != static_cast<int>(r)) continue;
+      const float offset = across(points[m]);
+      if (in_window(points[m], offset)) side[k] += offset > 0 ? 1.0f : -1.0f;
+    }
+  }
+  if (!(side[0] * side[1] < 0)) return;
+  for (int k = 0; k < 2; ++k) {
+    const std::size_t r = k == 0 ? a : b, other = k == 0 ? b : a;
+    const Plane& other_plane = (*regions)[other].plane;
+    for (uint32_t m : (*regions)[r].points) {
+      if ((*labels)[m] != static_cast<int>(r)) continue;
+      const float offset = across(points[m]);
+      if (offset * side[k] >= 0 || !in_window(points[m], offset)) continue;
+      (*labels)[m] = std::abs(other_plane.distance(points[m])) < max_distance ? static_cast<int>(other) : kLabelNone;
+      (*changed)[r] = (*changed)[other] = 1;
+    }
+  }
 }
 
 }  // namespace
@@ -115,7 +252,13 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     for (uint32_t m : members) (*labels)[m] = label;
     regions.push_back(std::move(region));
   }
-  if (options_.absorb_fragments) absorb_fragments(points, neighbors, &regions, labels);
+  if (options_.absorb_fragments) {
+    absorb_fragments(points, neighbors, &regions, labels);
+  }
+  if (options_.split_creases) split_creases(points, neighbors, &regions, labels);
+  if (options_.release_centroid_distance_m > 0) {
+    release_off_plane(points, eligible, neighbors, &regions, labels);
+  }
 
   // Small regions go now, after the fragments of a surface have joined it.
   std::vector<GrownRegion> kept;
@@ -135,26 +278,7 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
                                     std::vector<GrownRegion>* regions, std::vector<int>* labels) const {
   const std::size_t num_regions = regions->size();
   if (num_regions < 2) return;
-  // Adjacent regions: each point adds each other label among its neighbours once (a border
-  // point sees one or two), then each region's short list is deduplicated: one sort of all
-  // links took a fifth of a 150k-point segmentation.
-  std::vector<std::vector<int>> adjacent(num_regions);
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const int a = (*labels)[i];
-    if (a < 0) continue;
-    const uint32_t* ids = neighbors.of(i);
-    int seen[4] = {a, a, a, a};
-    for (int j = 0; j < neighbors.size_of(i); ++j) {
-      const int b = (*labels)[ids[j]];
-      if (b < 0 || b == seen[0] || b == seen[1] || b == seen[2] || b == seen[3]) continue;
-      seen[j & 3] = b;
-      adjacent[static_cast<std::size_t>(a)].push_back(b);
-    }
-  }
-  for (std::vector<int>& list : adjacent) {
-    std::sort(list.begin(), list.end());
-    list.erase(std::unique(list.begin(), list.end()), list.end());
-  }
+  const std::vector<std::vector<int>> adjacent = adjacent_regions(*labels, neighbors, num_regions);
 
   // Largest first, each region takes in the adjacent fragments that lie on its plane, then
   // the fragments adjacent to those, and so on.
@@ -164,6 +288,10 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
     return (*regions)[a].points.size() > (*regions)[b].points.size();
   });
   const float max_distance = static_cast<float>(options_.max_plane_distance_m);
+  const bool centroid_test = options_.fragment_centroid_distance_m > 0;
+  const float max_centroid_distance = static_cast<float>(options_.fragment_centroid_distance_m);
+  std::vector<Eigen::Vector3f> centroid(centroid_test ? points.size() : 0);
+  std::vector<uint8_t> has_centroid(centroid.size(), 0);
   std::vector<int> owner(num_regions, -1);
   std::vector<int> queue;
   for (int big : order) {
@@ -186,9 +314,23 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
       // plane (all but a tenth, for the noise). Not its own plane: a fragment is often a strip
       // along one scan line, whose plane the noise tilts at will (10 to 16 degrees on the
       // simulated courses), while a neighbour of another tilt or height fails the distances.
-      std::size_t near = 0;
-      for (uint32_t m : from.points) near += std::abs(into.plane.distance(points[m])) < max_distance;
+      std::size_t near = 0, centred = 0;
+      for (uint32_t m : from.points) {
+        near += std::abs(into.plane.distance(points[m])) < max_distance;
+        // All neighbours: a strip of fragments over a crease or down an edge shows in them.
+        // A fragment is often tried by several regions: each centroid is computed once.
+        if (centroid_test) {
+          if (!has_centroid[m]) {
+            centroid[m] = neighborhood_centroid(points, nullptr, neighbors, m);
+            has_centroid[m] = 1;
+          }
+          centred += std::abs(into.plane.distance(centroid[m])) < max_centroid_distance;
+        }
+      }
       if (10 * near < 9 * from.points.size()) continue;
+      // And the surface around them on the plane too: a strip just over a crease passes the
+      // distances, not the centroids.
+      if (centroid_test && 10 * centred < 8 * from.points.size()) continue;
       owner[small] = big;
       for (uint32_t m : from.points) {
         estimator.add(points[m]);
@@ -203,6 +345,102 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
         into.plane = refined;
         into.rms_m = rms;
       }
+    }
+  }
+}
+
+void RegionGrower::split_creases(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                                 std::vector<GrownRegion>* regions, std::vector<int>* labels) const {
+  const std::size_t num_regions = regions->size();
+  if (num_regions < 2) return;
+  const float max_cos = static_cast<float>(std::cos(options_.min_crease_angle_deg * 3.14159265358979323846 / 180.0));
+  const float max_distance = static_cast<float>(options_.max_plane_distance_m);
+  const auto big = [&](int r) {
+    return static_cast<int>((*regions)[static_cast<std::size_t>(r)].points.size()) >= options_.min_points;
+  };
+  // Every pair of adjacent regions at least min_crease_angle_deg apart; planes are refitted
+  // only after all cuts.
+  std::vector<uint8_t> changed(num_regions, 0);
+  // One pass: each region's boundary points (a neighbour in another region) and, from them,
+  // its adjacent regions.
+  std::vector<std::vector<uint32_t>> boundary(num_regions);
+  std::vector<std::vector<int>> adjacent(num_regions);
+  for (std::size_t i = 0; i < labels->size(); ++i) {
+    const int r = (*labels)[i];
+    if (r < 0 || !big(r)) continue;
+    const uint32_t* ids = neighbors.of(i);
+    bool on_boundary = false;
+    for (int j = 0; j < neighbors.size_of(i); ++j) {
+      const int other = (*labels)[ids[j]];
+      if (other < 0 || other == r) continue;
+      on_boundary = true;
+      std::vector<int>& list = adjacent[static_cast<std::size_t>(r)];
+      if (list.empty() || list.back() != other) list.push_back(other);
+    }
+    if (on_boundary) boundary[static_cast<std::size_t>(r)].push_back(static_cast<uint32_t>(i));
+  }
+  for (std::vector<int>& list : adjacent) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  for (std::size_t a = 0; a < num_regions; ++a) {
+    for (const int b : adjacent[a]) {
+      if (static_cast<std::size_t>(b) <= a || !big(static_cast<int>(a)) || !big(b)) continue;
+      if ((*regions)[a].plane.normal.dot((*regions)[static_cast<std::size_t>(b)].plane.normal) > max_cos) continue;
+      cut_along_crease(points, neighbors, boundary, a, static_cast<std::size_t>(b), max_distance, regions, labels, &changed);
+    }
+  }
+  // Membership from the labels, and the changed regions' planes refitted.
+  for (std::size_t r = 0; r < num_regions; ++r) {
+    if (changed[r]) (*regions)[r].points.clear();
+  }
+  for (std::size_t i = 0; i < labels->size(); ++i) {
+    const int r = (*labels)[i];
+    if (r >= 0 && changed[static_cast<std::size_t>(r)]) (*regions)[static_cast<std::size_t>(r)].points.push_back(static_cast<uint32_t>(i));
+  }
+  for (std::size_t r = 0; r < num_regions; ++r) {
+    GrownRegion& region = (*regions)[r];
+    if (!changed[r] || region.points.size() < 3) continue;
+    Plane refined;
+    float rms = 0;
+    if (fit_plane(points, &region.points, Eigen::Vector3f::UnitZ(), &refined, &rms)) {
+      region.plane = refined;
+      region.rms_m = rms;
+    }
+  }
+}
+
+void RegionGrower::release_off_plane(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& eligible,
+                                     const Neighborhoods& neighbors,
+                                     std::vector<GrownRegion>* regions, std::vector<int>* labels) const {
+  const float min_release = static_cast<float>(options_.release_centroid_distance_m);
+  std::vector<uint32_t> released;
+  for (std::size_t r = 0; r < regions->size(); ++r) {
+    GrownRegion& region = (*regions)[r];
+    if (static_cast<int>(region.points.size()) < options_.min_points) continue;
+    released.clear();
+    // The centroid of n + 1 points carries 1 / sqrt(n + 1) of their noise: three of those
+    // are noise (sparse far neighbourhoods), beyond is a surface that leaves the plane.
+    std::size_t kept = 0;
+    for (const uint32_t m : region.points) {
+      const float noise = 3.0f * region.rms_m / std::sqrt(static_cast<float>(neighbors.size_of(m) + 1));
+      // Eligible neighbours only: beside a block edge the others are its side, below the
+      // edge, and every edge point would seem to leave the plane.
+      const Eigen::Vector3f centroid = neighborhood_centroid(points, &eligible, neighbors, m);
+      if (std::abs(region.plane.distance(centroid)) > std::max(min_release, noise)) {
+        released.push_back(m);
+      } else {
+        region.points[kept++] = m;
+      }
+    }
+    if (released.empty()) continue;
+    for (const uint32_t m : released) (*labels)[m] = kLabelNone;
+    region.points.resize(kept);
+    Plane refined;
+    float rms = 0;
+    if (kept >= 3 && fit_plane(points, &region.points, Eigen::Vector3f::UnitZ(), &refined, &rms)) {
+      region.plane = refined;
+      region.rms_m = rms;
     }
   }
 }

@@ -33,6 +33,14 @@ ServiceOptions service_options_from_config(const Config& config) {
   if (max_points <= 0) config.fail("service.max_cloud_points", "must be > 0");
   o.max_cloud_points = static_cast<std::size_t>(max_points);
   o.lcm_url = config.get<std::string>("service.lcm_url", o.lcm_url);
+  if (config.has("service.sensor_in_pelvis_m")) {
+    const std::vector<double> xyz = config.get_vector("service.sensor_in_pelvis_m", 3);
+    o.sensor_in_pelvis_m = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
+    if (!o.sensor_in_pelvis_m.allFinite() || o.sensor_in_pelvis_m.norm() > 5.0) {
+      config.fail("service.sensor_in_pelvis_m", "must be finite and within 5 m of the pelvis");
+    }
+  }
+  o.use_viewpoint = config.get<bool>("service.use_viewpoint", o.use_viewpoint);
   return o;
 }
 
@@ -92,6 +100,7 @@ void SegmentationService::StateReceived(const bot_core::robot_state_t& msg) {
   X_WS.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X_WS.translation() = p;
   X_WS_from_state_ = X_WS;
+  sensor_W_ = p + quaternion_from_wxyz(q).toRotationMatrix() * service_.sensor_in_pelvis_m;
 }
 
 void SegmentationService::RequestReceived(const foothold::segmentation_request_t& msg) {
@@ -138,7 +147,9 @@ void SegmentationService::SegmentAndPublish(const StoredCloud& cloud, int64_t re
   SegmentationResult result;
   try {
     // World-frame clouds are gravity-aligned: up is +z.
-    result = segment_terrain(cloud.points_W, options_, Eigen::Vector3f::UnitZ(), X_WS.cast<float>());
+    std::optional<Eigen::Vector3f> viewpoint_W;
+    if (service_.use_viewpoint && sensor_W_) viewpoint_W = sensor_W_->cast<float>();
+    result = segment_terrain(cloud.points_W, options_, Eigen::Vector3f::UnitZ(), X_WS.cast<float>(), viewpoint_W);
   } catch (const SegmentationError& e) {
     log::warn("cloud ", cloud.utime, ": ", e.what());
   }

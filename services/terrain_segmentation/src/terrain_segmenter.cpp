@@ -55,12 +55,45 @@ void rotate_region(const Eigen::Matrix3f& R, PlanarRegion* region) {
   region->rectangle_center = R * region->rectangle_center;
 }
 
+// Each point of `indices` onto the plane, along its beam from the viewpoint or straight down
+// the normal, whichever lands nearer the region's centre. Along the beam is where a face's
+// return was (range noise moves it along the beam); but a return that is not on the face
+// (the foot of the next step's riser, 1 cm up and within eps_d) lands 2 to 3 cm past the
+// tread that way, and straight down on the riser. Both err outwards only, so the inner
+// one is the better. Beams grazing the plane (under 5 deg) or moving a point more than 10
+// cm keep the straight projection.
+void project_onto_plane(const Plane& plane, const Eigen::Vector3f& viewpoint, const std::vector<uint32_t>& indices,
+                        std::vector<Eigen::Vector3f>* points) {
+  constexpr float kMinSine = 0.0872f;  // sin 5 deg
+  constexpr float kMaxShift_m = 0.10f;
+  if (indices.empty()) return;
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  for (uint32_t i : indices) centre += (*points)[i];
+  centre /= static_cast<float>(indices.size());
+  for (uint32_t i : indices) {
+    Eigen::Vector3f& p = (*points)[i];
+    const float distance = plane.distance(p);
+    const Eigen::Vector3f beam = p - viewpoint;
+    const float length = beam.norm();
+    const float along_normal = plane.normal.dot(beam);
+    const Eigen::Vector3f straight = p - distance * plane.normal;
+    if (length > 0 && std::abs(along_normal) >= kMinSine * length &&
+        std::abs(distance / along_normal) * length <= kMaxShift_m) {
+      const Eigen::Vector3f along_beam = p - (distance / along_normal) * beam;
+      p = (along_beam - centre).squaredNorm() < (straight - centre).squaredNorm() ? along_beam : straight;
+    } else {
+      p = straight;
+    }
+  }
+}
+
 }  // namespace
 
 SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
                                    const SegmentationOptions& options,
                                    const std::optional<Eigen::Vector3f>& up_C,
-                                   const Eigen::Isometry3f& X_CS) {
+                                   const Eigen::Isometry3f& X_CS,
+                                   const std::optional<Eigen::Vector3f>& viewpoint_C) {
   StageClock clock;
   SegmentationResult result;
   result.input_points = points_C.size();
@@ -74,6 +107,7 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   if (up_C && !(up_C->allFinite() && up_C->norm() > 1e-6f)) {
     throw SegmentationError("the up vector is zero or not finite");
   }
+  if (viewpoint_C && !viewpoint_C->allFinite()) throw SegmentationError("the viewpoint is not finite");
   const int threads = std::max(1, options.threads);
 
   // Optional crop, around the stance frame.
@@ -141,14 +175,22 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
       RegionGrower(options.grow).grow(working, normals, residual_m, eligible, neighbors, &labels);
   result.timing_ms.grow = clock.lap_ms();
 
-  // 6. Polygons, one region per task.
+  // 6. Polygons, one region per task; with a viewpoint, each region's points go onto its
+  // plane along their beams where that is the inner choice.
   const Eigen::Vector3f stance_x_A = result.R_AC * X_CS.linear().col(0);
   const PolygonFitter fitter(options.polygons);
+  std::vector<Eigen::Vector3f> on_planes;
+  if (viewpoint_C) {
+    on_planes = working;
+    const Eigen::Vector3f viewpoint_A = result.R_AC * *viewpoint_C;
+    for (const GrownRegion& region : grown) project_onto_plane(region.plane, viewpoint_A, region.points, &on_planes);
+  }
+  const std::vector<Eigen::Vector3f>& polygon_points = viewpoint_C ? on_planes : working;
   std::vector<PlanarRegion> fitted(grown.size());
   std::vector<uint8_t> usable(grown.size(), 0);
   parallel_for(grown.size(), threads, 1, [&](std::size_t begin, std::size_t end, int) {
     for (std::size_t r = begin; r < end; ++r) {
-      usable[r] = fitter.fit(working, grown[r].points, grown[r].plane, stance_x_A, &fitted[r]);
+      usable[r] = fitter.fit(polygon_points, grown[r].points, grown[r].plane, stance_x_A, &fitted[r]);
       fitted[r].num_points = static_cast<int>(grown[r].points.size());
       fitted[r].rms_m = grown[r].rms_m;
     }

@@ -84,6 +84,28 @@ struct SegmentationOptions {
     /// courses): absorb a fragment into an adjacent larger region when its points lie within
     /// eps_d of that region's plane.
     bool absorb_fragments = true;
+    /// A fragment is absorbed only where the surface around its points lies on the region's
+    /// plane too: 8 in 10 of its points need the centroid of their neighbourhood (all their
+    /// neighbours, eligible or not) within this of the plane. Averaging ~25 neighbours cuts
+    /// the LIDAR's centimetre noise to 1.5 mm (median; 4 mm at the 90th percentile on the
+    /// simulated sweeps), so this sees a strip just over a crease, which the points' own
+    /// distances do not: 10 deg off, the surface leaves the plane by only 1.5 cm 8.6 cm past
+    /// the crease, and absorbing strip after strip tilted one region over a whole ramp
+    /// (1.2 m past its face on the DRC course). 0 disables.
+    double fragment_centroid_distance_m = 0.005;
+    /// Creases: two adjacent regions at least min_crease_angle_deg apart whose boundary
+    /// runs along the line where their planes meet (within 20 deg and 1.5 cm) are cut along
+    /// it; a point on the other's side goes to the other (within eps_d of its plane) or to
+    /// none. Growing alone lets a region run over a crease until the distance test fails
+    /// (5 cm at 16 deg, 8.6 cm at 10 deg), and the footstep planner then puts a foot across
+    /// it (the simulated DRC peak's ridge: 85.7 % support, a fall).
+    bool split_creases = true;
+    double min_crease_angle_deg = 3.0;
+    /// Last, a region lets go of its points whose neighbourhood centroid (eligible
+    /// neighbours) lies farther than this (or three times the centroid's own noise,
+    /// rms / sqrt(neighbours + 1)) from its final plane: the surface there is not the
+    /// region's, as in a strip over a crease that the line cut did not see. 0 disables.
+    double release_centroid_distance_m = 0.006;
   } grow;
 
   /// Step 6: polygons.

@@ -28,7 +28,11 @@ class RegionGrower {
   /// of the plane's; the estimate is updated as points join. Only points with eligible[i]
   /// take part. Then (absorb_fragments) each region, largest first, takes in the adjacent
   /// fragments (grown regions under an eighth of its size) whose points lie (nine in ten)
-  /// within max_plane_distance_m of its plane. labels (resized to points.size()) gets
+  /// within max_plane_distance_m of its plane and whose neighbourhood centroids (8 in 10)
+  /// lie within fragment_centroid_distance_m of it. Then (split_creases) adjacent regions
+  /// whose boundary runs along the line where their planes meet are cut along it, and
+  /// (release_centroid_distance_m) each region lets go of its points whose neighbourhood
+  /// centroid leaves its plane. labels (resized to points.size()) gets
   /// each point's region index or kLabelNone. Regions under min_points are discarded (their
   /// points stay unlabelled).
   std::vector<GrownRegion> grow(const std::vector<Eigen::Vector3f>& points,
@@ -40,6 +44,11 @@ class RegionGrower {
  private:
   void absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
                         std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
+  void split_creases(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                     std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
+  void release_off_plane(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& eligible,
+                         const Neighborhoods& neighbors,
+                         std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
   SegmentationOptions::Grow options_;
 };
 

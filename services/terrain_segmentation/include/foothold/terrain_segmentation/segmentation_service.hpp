@@ -34,10 +34,17 @@ struct ServiceOptions {
   std::string output_channel = "TERRAIN_REGIONS";
   bool segment_every_cloud = true;
   std::size_t max_cloud_points = 10'000'000;  // larger clouds are dropped at the boundary
+  /// Where the sensors sit in the pelvis frame (metres): the MultiSense spindle on Atlas's
+  /// head, 40 deg pitched neck (config/multisense_sim.yaml's head chain). Segmentation
+  /// fits polygons along the beams from there (segment_terrain's viewpoint); a few cm off,
+  /// or the robot a step further on since the cloud was taken, moves a point ~1 mm.
+  Eigen::Vector3d sensor_in_pelvis_m = Eigen::Vector3d(0.14, 0.0, 0.73);
+  bool use_viewpoint = true;  // false: polygons from orthogonal projection
   std::string lcm_url;                        // empty: LCM_DEFAULT_URL
 };
 
-/// Reads `service.` keys (source: lidar | stereo | both, channel names, segment_every_cloud).
+/// Reads `service.` keys (source: lidar | stereo | both, channel names, segment_every_cloud,
+/// sensor_in_pelvis_m: [x, y, z], use_viewpoint).
 ServiceOptions service_options_from_config(const Config& config);
 
 class SegmentationService {
@@ -64,6 +71,7 @@ class SegmentationService {
   LcmNode node_;
   StoredCloud lidar_, stereo_;
   std::optional<Eigen::Isometry3d> X_WS_from_state_;  // pelvis position, heading only
+  std::optional<Eigen::Vector3d> sensor_W_;          // from the latest robot state
   std::optional<foothold::segmentation_request_t> pending_;
 };
 
