@@ -167,6 +167,30 @@ TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
         << foot_name(s.foot) << " foot at x " << s.p_W.x() << " straddles the crease";
 }
 
+TEST(RegionMargins, ATreadReachingIntoTheGrownLandingAboveStaysOnePiece) {
+  // From a live stairs walk: the landing (z 0.86) comes out as convex pieces around the
+  // hole the feet leave in the sweep; one ends 3 mm short of the tread below (z 0.70) with
+  // a slanted edge. Grown by the 2 cm obstacle margin it reaches 1.7 cm into the tread;
+  // cutting the tread along the landing piece's edges in polygon order split it diagonally
+  // (no plan could step down). The tread must lose only that 1.7 cm.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  RegionInput landing_piece;
+  landing_piece.id = 1;
+  landing_piece.plane_W = Eigen::Vector4d(0, 0, 1, -0.86);
+  landing_piece.polygon_W = {{3.497, -0.055, 0.86}, {3.06, -0.6, 0.86}, {3.497, -0.6, 0.86}};
+  const std::vector<RegionInput> input = {landing_piece, box_top(3, 3.50, 3.80, -0.59, 0.59, 0.70)};
+  std::vector<std::string> notes;
+  bool whole_tread = false;
+  for (const Region& r : preprocess_regions(input, params, &notes)) {
+    if (r.id != 3) continue;
+    const Extent e = extent_of(r);
+    whole_tread = whole_tread || (std::abs(e.x_lo - 3.517) < 1e-9 && std::abs(e.x_hi - 3.80) < 1e-9 &&
+                                  std::abs(e.y_lo + 0.59) < 1e-9 && std::abs(e.y_hi - 0.59) < 1e-9);
+  }
+  EXPECT_TRUE(whole_tread);
+}
+
 TEST(RegionMargins, CoplanarAndStackedNeighboursAreNotCrease) {
   // Two overlapping pieces of one nearly level face (1.5° apart: segmentation noise) keep
   // their overlap; a block on the ground still cuts the ground.

@@ -157,8 +157,17 @@ std::vector<Eigen::Vector2d> with_edge_margin(const std::vector<Eigen::Vector2d>
   return out;
 }
 
-// Convex pieces of P \ (Q grown by margin_m): piece i lies outside Q's edge i (moved out by
-// the margin) and inside its edges 0..i-1.
+double area(const std::vector<Eigen::Vector2d>& poly) {
+  double a2 = 0.0;
+  for (size_t i = 0; i < poly.size(); ++i) a2 += cross(poly[i], poly[(i + 1) % poly.size()]);
+  return 0.5 * std::abs(a2);
+}
+
+// Convex pieces of P \ (Q grown by margin_m): each lies outside one of Q's edges (moved out
+// by the margin) and inside the edges taken before it. The edge whose outside keeps the
+// most of what is left goes first, so the pieces are as large as they can be: a stair tread
+// reaching a centimetre into the grown hull of the landing above stays one piece (taken in
+// polygon order, the landing's slanted edges cut it into slivers no foot fits on).
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
                                                    const std::vector<Eigen::Vector2d>& q, double margin_m) {
   std::vector<double> off;
@@ -166,10 +175,24 @@ std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vect
   for (double& o : off) o += margin_m;
   std::vector<std::vector<Eigen::Vector2d>> pieces;
   std::vector<Eigen::Vector2d> rest = p;
-  for (size_t i = 0; i < nq.size() && rest.size() >= 3; ++i) {
-    std::vector<Eigen::Vector2d> piece = clip(rest, -nq[i], -off[i]);
-    if (piece.size() >= 3) pieces.push_back(std::move(piece));
-    rest = clip(rest, nq[i], off[i]);
+  std::vector<bool> used(nq.size(), false);
+  for (size_t taken = 0; taken < nq.size() && rest.size() >= 3; ++taken) {
+    size_t best = nq.size();
+    double best_area = -1.0;
+    std::vector<Eigen::Vector2d> best_piece;
+    for (size_t i = 0; i < nq.size(); ++i) {
+      if (used[i]) continue;
+      std::vector<Eigen::Vector2d> piece = clip(rest, -nq[i], -off[i]);
+      const double a = piece.size() >= 3 ? area(piece) : 0.0;
+      if (a > best_area) {
+        best = i;
+        best_area = a;
+        best_piece = std::move(piece);
+      }
+    }
+    used[best] = true;
+    if (best_piece.size() >= 3) pieces.push_back(std::move(best_piece));
+    rest = clip(rest, nq[best], off[best]);
   }
   return pieces;
 }
@@ -240,11 +263,6 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
             if ((q - p).norm() > 1e-9 && (r - q).norm() > 1e-9 && cross(q - p, r - q) > 1e-12) merged.polygon_xy.push_back(q);
           }
           if (merged.polygon_xy.size() < 3) continue;
-          auto area = [](const std::vector<Eigen::Vector2d>& poly) {
-            double a2 = 0.0;
-            for (size_t i = 0; i < poly.size(); ++i) a2 += cross(poly[i], poly[(i + 1) % poly.size()]);
-            return 0.5 * a2;
-          };
           // A bridge no larger than one of its pieces adds nothing.
           if (area(merged.polygon_xy) <= std::max(area(surfaces[a].polygon_xy), area(surfaces[b].polygon_xy)) + 1e-6) continue;
           surfaces.push_back(std::move(merged));
