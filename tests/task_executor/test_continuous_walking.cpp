@@ -115,6 +115,45 @@ TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   EXPECT_EQ(stack.moments[2], Stack::Moment::kWalking);
 }
 
+TEST(ContinuousWalking, TheRegionAFootWasPlannedOnGoesWithTheNextRequest) {
+  // The legs hide the ground around the feet; the region each foothold was planned on is
+  // offered again once the foot stands there.
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.regions_by_id[1] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 1u);
+  const size_t first_count = stack.plan_requests[0].iris_regions.size();  // the ground and the two soles
+  PlanReply reply = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
+  reply.plan.iris_regions = stack.plan_requests[0].iris_regions;
+  reply.plan.num_iris_regions = static_cast<int32_t>(reply.plan.iris_regions.size());
+  reply.plan.iris_region_assignments = {0, 0};
+  reply.plan.iris_regions[0].seed_pose.translation.z = 0.125;  // tell it apart from the new ground
+  stack.replies[stack.plan_requests[0].utime] = reply;
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 1u);
+
+  // The left foot has landed at 0.25 and the right one swings to 0.5: the next request
+  // carries the region the left foothold was planned on, and nothing for the right foot
+  // still on its start sole.
+  drc::plan_status_t executing{};
+  executing.execution_status = drc::plan_status_t::EXECUTING;
+  stack.status = executing;
+  Stance expected = stance_at(0.0);
+  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
+  stack.event = StanceEvent{stack.now, expected, false, true, 1, 3.0};
+  tick(task, stack);
+  stack.regions_by_id[2] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 2u);
+  const auto& second = stack.plan_requests[1].iris_regions;
+  ASSERT_EQ(second.size(), first_count + 1);
+  EXPECT_NEAR(second.back().seed_pose.translation.z, 0.125, 1e-9);
+}
+
 TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

@@ -191,6 +191,42 @@ std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double
   return out;
 }
 
+std::vector<const FootholdMemory::Held*> FootholdMemory::matching(const Stance& stance) const {
+  constexpr double kTolerance_m = 0.03;
+  std::vector<const Held*> out;
+  for (const bool right : {false, true}) {
+    const Eigen::Vector3d foot = (right ? stance.right_W : stance.left_W).translation();
+    // The latest placement wins: held_ is in commit order.
+    for (auto it = held_.rbegin(); it != held_.rend(); ++it) {
+      if (it->right == right && (it->p_W - foot).norm() <= kTolerance_m) {
+        out.push_back(&*it);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+void FootholdMemory::on_commit(const drc::footstep_plan_t& plan, const Stance& stance) {
+  std::vector<Held> next;
+  for (const Held* h : matching(stance)) next.push_back(*h);
+  const size_t n = std::min(plan.footsteps.size(), plan.iris_region_assignments.size());
+  for (size_t i = 0; i < n; ++i) {
+    const int k = plan.iris_region_assignments[i];
+    if (k < 0 || k >= static_cast<int>(plan.iris_regions.size())) continue;
+    const drc::footstep_t& f = plan.footsteps[i];
+    next.push_back({f.is_right_foot, Eigen::Vector3d(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z),
+                    plan.iris_regions[k]});
+  }
+  held_ = std::move(next);
+}
+
+std::vector<drc::iris_region_t> FootholdMemory::under(const Stance& stance) const {
+  std::vector<drc::iris_region_t> out;
+  for (const Held* h : matching(stance)) out.push_back(h->region);
+  return out;
+}
+
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
                               double distance_m) {
   const Eigen::Vector2d here = stance_W.translation().head<2>();

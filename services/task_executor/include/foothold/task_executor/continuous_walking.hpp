@@ -64,6 +64,7 @@ class ContinuousWalkTask : public Task {
   int64_t segmentation_request_ = 0;
   int64_t plan_request_utime_ = 0;
   foothold::replan_latency_t record_{};
+  FootholdMemory footholds_;
   int replans_ = 0;
   int missed_ = 0;
   StageStats stats_;

@@ -62,6 +62,29 @@ std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_
 std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
                                                     const PlanningOptions& options);
 
+/// The regions the feet stand on, from the plans that placed them. The sensors rarely see
+/// the ground around the robot's own feet (the legs hide it: a stair tread under a foot comes
+/// out as slivers too small for the other foot), but the snapshot that planned each foothold
+/// did, and the planner may use that region again.
+class FootholdMemory {
+ public:
+  /// Keeps what is under `stance` (the stance the plan starts from) and adds each step of a
+  /// committed plan with the iris region it was assigned to.
+  void on_commit(const drc::footstep_plan_t& plan, const Stance& stance);
+  /// The remembered regions of the footholds `stance` stands on: a remembered step of the
+  /// same foot within 3 cm of it.
+  std::vector<drc::iris_region_t> under(const Stance& stance) const;
+
+ private:
+  struct Held {
+    bool right = false;
+    Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+    drc::iris_region_t region;
+  };
+  std::vector<const Held*> matching(const Stance& stance) const;
+  std::vector<Held> held_;
+};
+
 /// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
 /// itself when closer), facing along that direction; z from the stance.
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
