@@ -148,6 +148,24 @@ TEST(Planner, GapTooWideIsInfeasible) {
   EXPECT_LT(plan.solve_ms, 100.0);  // proven from the region graph, not by search
 }
 
+TEST(Planner, AnUnreachableGoalIsApproachedWhenAsked) {
+  // The walking service's setting: the same gap, and the plan walks to its edge.
+  const Problem p = scenes::gap(0.5);
+  PlannerParams params = test_params();
+  params.approach_unreachable_goal = true;
+  const Plan plan = plan_footsteps(p, params);
+  EXPECT_EQ(plan.status, PlanStatus::kInfeasible) << plan.message;
+  EXPECT_EQ(plan.message.find("goal not reachable"), 0u) << plan.message;
+  EXPECT_NE(plan.message.find("the plan approaches it"), std::string::npos) << plan.message;
+  ASSERT_FALSE(plan.steps.empty());
+  EXPECT_EQ(validate_plan(p, params, plan.steps), "");
+  const Eigen::Vector3d start = 0.5 * (p.start_left.p_W + p.start_right.p_W);
+  Eigen::Vector3d last[2] = {p.start_left.p_W, p.start_right.p_W};
+  for (const auto& s : plan.steps) last[s.foot == Foot::kLeft ? 0 : 1] = s.p_W;
+  const Eigen::Vector3d end = 0.5 * (last[0] + last[1]);
+  EXPECT_LT((end - p.goal.p_W).head<2>().norm(), (start - p.goal.p_W).head<2>().norm() - 0.2);
+}
+
 TEST(Planner, GoalBeyondMaxStepsIsNotReached) {
   Problem p = scenes::flat(5.5, 0.0, 0.0);
   PlannerParams params = test_params();

@@ -34,6 +34,7 @@ PlannerParams params_from_config(const Config& c) {
   p.max_steps = c.get<int>("max_steps", p.max_steps);
   p.min_steps = c.get<int>("min_steps", p.min_steps);
   p.rounded_reach = c.get<bool>("rounded_reach", p.rounded_reach);
+  p.approach_unreachable_goal = c.get<bool>("approach_unreachable_goal", p.approach_unreachable_goal);
   p.horizon_steps = c.get<int>("horizon_steps", p.horizon_steps);
   p.window_steps = c.get<int>("window_steps", p.window_steps);
   if (p.horizon_steps < 1 || p.horizon_steps > 40) c.fail("horizon_steps", "expected 1..40");

@@ -626,7 +626,8 @@ class Search {
 
   /// Whether branch_index may choose the last two regions first: only for searches that
   /// prove optimality towards a goal on a region (a window aimed at a corridor waypoint wants
-  /// its first plan fast, and with the goal on no region the relaxation sits beside it anyway).
+  /// its first plan fast, and with the goal on no region the relaxation sits beside it
+  /// anyway), once a plan reaching that goal is known.
   void set_final_first(bool on) { final_first_ = on; }
 
   /// Children of a node on step index `k` (from branch_index), best first.
@@ -986,7 +987,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
                            Clock::time_point deadline, bool prove) {
   WindowResult out;
   Plan& plan = out.plan;
-  search.set_final_first(prove && goal_on_region);
+  search.set_final_first(false);
   std::vector<SubProblem> subs;
   for (Foot lead : {Foot::kLeft, Foot::kRight}) {
     if (problem.first_foot && lead != *problem.first_foot) continue;
@@ -1032,6 +1033,11 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       incumbent = cost;
       incumbent_reaches = !goal_on_region || goal_miss_m(problem, steps) <= params.goal_tolerance_m;
       best_steps = std::move(steps);
+      // Choosing the goal stance's regions first only pays once the goal is known to be
+      // reachable: when it is not, the search must close every node, and the final steps'
+      // many candidate regions multiply them (a stairs stance with no way on: proven in
+      // 29 ms in step order, 1.36 s final-first).
+      if (prove && goal_on_region && incumbent_reaches) search.set_final_first(true);
     }
   };
 
@@ -1308,19 +1314,32 @@ Plan solve_window(const Problem& problem, const PlannerParams& params, const std
   Search full(problem, params, all_regions);
   int min_steps = params.min_steps;
   const int hops = full.steps_to_goal_lower_bound();
+  std::string unreachable;
   if (goal_on_region) {
-    plan.message = unreachable_goal(hops, params.max_steps);
-    if (!plan.message.empty()) {
+    unreachable = unreachable_goal(hops, params.max_steps);
+    if (!unreachable.empty() && !params.approach_unreachable_goal) {
       plan.status = PlanStatus::kInfeasible;
+      plan.message = unreachable;
       return plan;
     }
-    min_steps = std::max(min_steps, hops);
+    // Proven out of reach, the goal is approached as if it lay on no region.
+    if (!unreachable.empty()) goal_on_region = false;
+    else min_steps = std::max(min_steps, hops);
   }
   const std::vector<Region> regions = prune_regions(all_regions, full, params.max_steps, goal_on_region);
   Search search(problem, params, regions);
   search.steps_to_goal_lower_bound();
   WindowResult w = search_window(problem, params, regions, search, min_steps, goal_on_region, previous, deadline, prove);
   plan = std::move(w.plan);
+  if (!unreachable.empty()) {
+    std::ostringstream why;
+    why.precision(3);
+    why << unreachable << "; the plan approaches it";
+    if (!plan.steps.empty()) why << " to " << goal_miss_m(problem, plan.steps) << " m";
+    plan.status = PlanStatus::kInfeasible;
+    plan.message = why.str();
+    return plan;
+  }
   if (!goal_on_region) plan.message = plan.message.empty() ? "goal is on no walkable region" : "goal is on no walkable region; " + plan.message;
   if (plan.steps.empty()) {
     if (w.timed_out) {

@@ -101,6 +101,11 @@ struct PlannerParams {
   /// are uncertain by a centimetre or two, and atlas-sim falls below 90 % support), less on
   /// pieces barely longer than the foot. 0 takes the polygons as exact (the IHMC sets).
   double edge_margin_m = 0.0;
+  /// A goal the region graph proves out of reach (no chain of regions, or more steps than
+  /// max_steps) is infeasible at once; with this set the plan still approaches it as far as
+  /// the regions allow (status infeasible, with steps): a walking robot steps on towards
+  /// terrain it has not seen well enough yet.
+  bool approach_unreachable_goal = false;
   /// Relative optimality gap at which the search stops and calls the plan optimal.
   double relative_gap = 1e-3;
 };
