@@ -10,9 +10,8 @@ set_tests_properties(test_demo_walks_flat_course PROPERTIES
 
 # Stairs (15-20 cm rises on 30 cm treads, up to a landing and down again) at the thesis'
 # 4 s steps: the same constellation under procman, perception and planning all live.
-# Labelled "long" (about 4 minutes, and it does not yet reach the goal every time: a tread
-# hull 2 cm past the true nose can still put a foot at 89 % support), so ./foothold test
-# leaves it out unless FOOTHOLD_TEST_LONG=1; ./foothold bench runs it.
+# Labelled "long" (about 4-5 minutes), so ./foothold test leaves it out unless
+# FOOTHOLD_TEST_LONG=1; ./foothold bench runs it.
 add_test(NAME test_demo_walks_stairs
   COMMAND "${CMAKE_SOURCE_DIR}/scripts/demo" --terrain "${CMAKE_SOURCE_DIR}/config/terrain/stairs.yaml"
           --timeout 300)
