@@ -2,7 +2,7 @@
 # differs from the service's defaults (config/terrain_segmentation.yaml, options.hpp).
 segmentation:
   crop:
-    radius_m: 3.0              # the planner looks 1 m ahead: segment only around the stance
+    radius_m: 2.0              # the planner looks 1 m ahead (6 steps, at most ~1.5 m): segment only around the stance
   ground:
     report_as_region: true     # the courses' ground is walkable everywhere
   polygons:
