@@ -26,6 +26,8 @@ const char* const kUsage =
     "usage: fusion --frames D/frames.txt --output fused.pcd [--depth-out depth.png]\n"
     "              [--camera D/camera.yaml] [--cloud volume|view] [--config FILE]\n"
     "       fusion [--config FILE]     (LCM service)\n"
+    "Both: [--sensor-config FILE] reads the camera and head keys of one more MultiSense file\n"
+    "over config/multisense_sim.yaml's (the stereo walking overlay pitches the neck).\n"
     "One-shot: fuses every frame of a multisense-sim --stereo-walk folder (disparity PNGs and\n"
     "left-camera poses) and writes the fused world-frame cloud (the whole volume's surface, or\n"
     "with --cloud view the last frame's raycast) and, with --depth-out, the raycast depth of the\n"
@@ -102,10 +104,14 @@ int run_one_shot(const foothold::Args& args, const ff::FusionConfig& config) {
 
 int main(int argc, char** argv) {
   const foothold::Args args = foothold::Args::parse_or_exit(
-      argc, argv, {"--frames", "--output", "--depth-out", "--camera", "--cloud", "--config"}, {}, kUsage);
+      argc, argv, {"--frames", "--output", "--depth-out", "--camera", "--cloud", "--config", "--sensor-config"}, {},
+      kUsage);
   foothold::log::set_program_name("fusion");
   try {
-    const ff::FusionConfig config = ff::load_fusion_config(args.get("--config"));
+    ff::FusionConfig config = ff::load_fusion_config(args.get("--config"));
+    if (const auto sensor = args.get("--sensor-config")) {
+      ff::apply_sensor_config(*sensor, &config);
+    }
     if (args.has("--frames") || args.has("--output")) return run_one_shot(args, config);
     ff::FusionService service(config);
     return service.run();

@@ -30,13 +30,14 @@ using namespace foothold;
 using namespace foothold::lidar_filter;
 
 const char* kUsage =
-    "usage: lidar-filter [--config lidar_filter.yaml]\n"
+    "usage: lidar-filter [--config lidar_filter.yaml] [--sensor-config multisense_overlay.yaml]\n"
     "         [--input raw.lcmlog --output sweep.pcd [--keep-rejected]]\n"
     "  Without --input: the LCM service (SCAN, PRE_SPINDLE_TO_POST_SPINDLE, POSE_BODY in;\n"
     "  SCAN_FREE, LIDAR_SWEEP_CLOUD out). With --input: filters a log and writes every sweep\n"
     "  into one world-frame PCD; --keep-rejected keeps rejected returns with a field\n"
     "  'rejected' (0/1) and the simulator's truth 'label' when the log has\n"
-    "  SIM_TRUTH_SCAN_LABELS.\n";
+    "  SIM_TRUTH_SCAN_LABELS. --sensor-config: a MultiSense file whose head.* keys replace\n"
+    "  the config's (the walking overlay that pitches the neck for stereo).\n";
 
 void drop_line(const std::string& where, const ScanLine& line, const std::string& reason) {
   log::warn(where, "SCAN: dropped line ", line.utime_end, ": ", reason);
@@ -160,10 +161,13 @@ int run_service(const SweepOptions& options) {
 int main(int argc, char** argv) {
   foothold::log::set_program_name("lidar-filter");
   const foothold::Args args = foothold::Args::parse_or_exit(
-      argc, argv, {"--config", "--input", "--output"}, {"--keep-rejected"}, kUsage);
+      argc, argv, {"--config", "--sensor-config", "--input", "--output"}, {"--keep-rejected"}, kUsage);
   try {
     const std::string config_file = args.get("--config", foothold::config_path("lidar_filter.yaml"));
     SweepOptions options = load_options(foothold::Config::load(config_file));
+    if (const auto sensor = args.get("--sensor-config")) {
+      options.extrinsics = load_extrinsics(foothold::Config::load(*sensor), options.extrinsics);
+    }
     options.keep_rejected = args.has("--keep-rejected");
     if (args.has("--input") != args.has("--output")) {
       std::cerr << "lidar-filter: --input and --output go together\n" << kUsage;

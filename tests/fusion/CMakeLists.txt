@@ -11,4 +11,6 @@ if(TARGET foothold_multisense_sim AND TARGET foothold_stereo_filter)
   foothold_add_gtest(test_fusion_sim_walk SOURCES test_fusion_sim_walk.cpp
     LIBS foothold_fusion foothold_fusion_synthetic foothold_multisense_sim foothold_stereo_filter foothold_common
     TIMEOUT 60)
+  foothold_add_gtest(test_fusion_config SOURCES test_fusion_config.cpp
+    LIBS foothold_fusion foothold_multisense_sim foothold_common TIMEOUT 60)
 endif()

@@ -2,6 +2,7 @@
 // sweeps, self-observation rejection and lines that cannot be placed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -261,6 +262,22 @@ TEST(LidarFilterConfig, ShippedConfigLoadsAndMatchesTheSimulatorsHead) {
   EXPECT_TRUE(sim.X_BH.isApprox(options.extrinsics.X_BH, 1e-9)) << "head.pelvis_to_head differs";
   EXPECT_TRUE(sim.X_HP.isApprox(options.extrinsics.X_HP, 1e-9)) << "head.head_to_pre_spindle differs";
   EXPECT_TRUE(sim.X_SL.isApprox(options.extrinsics.X_SL, 1e-9)) << "head.spindle_to_laser differs";
+}
+
+// The stereo walk pitches the neck through a MultiSense overlay that lidar-filter reads as
+// --sensor-config: the neck must move and the spindle and laser stay where the filter's own
+// file puts them.
+TEST(LidarFilterConfig, TheStereoOverlayPitchesOnlyTheNeck) {
+  const LaserExtrinsics own = load_options(Config::load(config_path("lidar_filter.yaml"))).extrinsics;
+  const LaserExtrinsics stereo =
+      load_extrinsics(Config::load(config_path("walking/multisense_stereo.yaml")), own);
+  const double pitch_deg =
+      std::acos(std::clamp((own.X_BH.linear().transpose() * stereo.X_BH.linear()).trace() * 0.5 - 0.5, -1.0, 1.0)) *
+      180.0 / M_PI;
+  EXPECT_NEAR(pitch_deg, 15.0, 1e-6) << "the overlay turns the head by 15 deg more";
+  EXPECT_TRUE(stereo.X_BH.translation().isApprox(own.X_BH.translation(), 1e-12));
+  EXPECT_TRUE(stereo.X_HP.isApprox(own.X_HP, 1e-12)) << "head.head_to_pre_spindle was reset";
+  EXPECT_TRUE(stereo.X_SL.isApprox(own.X_SL, 1e-12)) << "head.spindle_to_laser was reset";
 }
 
 TEST(LidarFilterConfig, BadValuesNameTheKey) {

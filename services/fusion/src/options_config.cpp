@@ -97,4 +97,6 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
   return config;
 }
 
+void apply_sensor_config(const std::string& path, FusionConfig* config) { read_sensor(Config::load(path), config); }
+
 }  // namespace foothold::fusion

@@ -19,9 +19,10 @@ Eigen::Vector3d vec3(const Config& config, const std::string& key, const Eigen::
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
-// {xyz: [m], rpy_deg: [deg]} -> X_parent_child.
-Eigen::Isometry3d transform(const Config& config, const std::string& key) {
-  if (!config.has(key)) return Eigen::Isometry3d::Identity();
+// {xyz: [m], rpy_deg: [deg]} -> X_parent_child; `fallback` when the key is absent.
+Eigen::Isometry3d transform(const Config& config, const std::string& key,
+                            const Eigen::Isometry3d& fallback = Eigen::Isometry3d::Identity()) {
+  if (!config.has(key)) return fallback;
   const Eigen::Vector3d xyz = vec3(config, key + ".xyz", Eigen::Vector3d::Zero());
   const Eigen::Vector3d rpy = vec3(config, key + ".rpy_deg", Eigen::Vector3d::Zero()) * kDegToRad;
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -46,10 +47,14 @@ FlyingMethod parse_flying_method(const std::string& name) {
 }
 
 LaserExtrinsics load_extrinsics(const Config& config) {
-  LaserExtrinsics extrinsics;
-  extrinsics.X_BH = transform(config, "head.pelvis_to_head");
-  extrinsics.X_HP = transform(config, "head.head_to_pre_spindle");
-  extrinsics.X_SL = transform(config, "head.spindle_to_laser");
+  return load_extrinsics(config, LaserExtrinsics{});
+}
+
+LaserExtrinsics load_extrinsics(const Config& config, const LaserExtrinsics& base) {
+  LaserExtrinsics extrinsics = base;
+  extrinsics.X_BH = transform(config, "head.pelvis_to_head", base.X_BH);
+  extrinsics.X_HP = transform(config, "head.head_to_pre_spindle", base.X_HP);
+  extrinsics.X_SL = transform(config, "head.spindle_to_laser", base.X_SL);
   return extrinsics;
 }
 

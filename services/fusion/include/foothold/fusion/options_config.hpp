@@ -46,4 +46,9 @@ struct FusionConfig {
 /// Throws foothold::ConfigError naming the file and key on a bad value.
 FusionConfig load_fusion_config(const std::optional<std::string>& path);
 
+/// Reads the camera and head keys above from one more MultiSense file (`path`) over
+/// `config`: a key it lacks keeps its value (config/walking/multisense_stereo.yaml pitches
+/// only the neck). Throws foothold::ConfigError naming the file and key.
+void apply_sensor_config(const std::string& path, FusionConfig* config);
+
 }  // namespace foothold::fusion

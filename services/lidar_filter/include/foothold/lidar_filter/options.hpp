@@ -17,6 +17,10 @@ SweepOptions load_options(const Config& config);
 /// uses, so the two files can be compared.
 LaserExtrinsics load_extrinsics(const Config& config);
 
+/// The same keys read over `base`: a key that is absent keeps base's transform. For a
+/// MultiSense overlay that moves only the neck (config/walking/multisense_stereo.yaml).
+LaserExtrinsics load_extrinsics(const Config& config, const LaserExtrinsics& base);
+
 /// "angle" | "range_delta" | "off"; throws std::invalid_argument otherwise.
 FlyingMethod parse_flying_method(const std::string& name);
 
