@@ -1,0 +1,155 @@
+// plan-request-extract: one live FOOTSTEP_PLAN_REQUEST of a recorded walk as the one-shot
+// planner's files, so a plan the robot walked (or fell on) can be re-planned, rendered and
+// changed offline with exactly the regions, stance and goal the service was given.
+//   plan-request-extract --log run.lcmlog [--at S | --index N] --output-dir D [--config F]
+// Writes D/regions.json (segmentation's format: one entry per iris region, its polygon as
+// the only convex piece, id = the region's index in the request), D/start.json,
+// D/goal.json, D/request.txt (what the request asked, the command to re-plan it) and, when
+// the log holds the service's answer, D/response.txt. --at picks the last request at or
+// before S seconds after the log's first event; --index the N-th request (0 = first);
+// without either, the last request.
+#include <drc/footstep_plan_request_t.hpp>
+#include <drc/footstep_plan_t.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "foothold/common/args.hpp"
+#include "foothold/common/config.hpp"
+#include "foothold/common/eventlog.hpp"
+#include "foothold/common/validate.hpp"
+#include "foothold/footstep_planner/lcm_convert.hpp"
+#include "foothold/footstep_planner/params_config.hpp"
+
+namespace {
+
+namespace fp = foothold::footstep_planner;
+
+const char* kUsage =
+    "usage: plan-request-extract --log run.lcmlog [--at S | --index N] --output-dir D\n"
+    "                            [--config footstep_planner.yaml]\n"
+    "  Writes D/regions.json, start.json, goal.json (footstep-planner's one-shot files) and\n"
+    "  D/request.txt for one FOOTSTEP_PLAN_REQUEST; D/response.txt with the service's answer.\n";
+
+std::string xyz(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out << std::setprecision(9) << '[' << p.x() << ',' << p.y() << ',' << p.z() << ']';
+  return out.str();
+}
+
+std::string foot_json(const fp::FootPose& f) {
+  std::ostringstream out;
+  out << std::setprecision(9) << '[' << f.p_W.x() << ',' << f.p_W.y() << ',' << f.p_W.z() << ',' << f.yaw_rad << ']';
+  return out.str();
+}
+
+void write_file(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+double seconds(int64_t utime, int64_t first) { return 1e-6 * static_cast<double>(utime - first); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const foothold::Args args =
+      foothold::Args::parse_or_exit(argc, argv, {"--log", "--at", "--index", "--output-dir", "--config"}, {}, kUsage);
+  const std::optional<std::string> log_path = args.get("--log");
+  const std::optional<std::string> out_dir = args.get("--output-dir");
+  if (!log_path || !out_dir || (args.has("--at") && args.has("--index"))) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  try {
+    const double at_s = std::stod(args.get("--at", std::string("1e300")));
+    const long index = std::stol(args.get("--index", std::string("-1")));
+
+    // The chosen request, then the first response after it whose utime answers it.
+    foothold::LogReader reader(*log_path);
+    foothold::LogEvent event;
+    std::optional<int64_t> first;
+    std::optional<foothold::LogEvent> chosen;
+    std::optional<drc::footstep_plan_t> response;
+    int64_t chosen_utime = 0;
+    long chosen_index = -1;
+    long seen = 0;
+    while (reader.next(&event)) {
+      if (!first) first = event.timestamp;
+      if (event.channel == "FOOTSTEP_PLAN_REQUEST") {
+        const long this_index = seen++;
+        if (index >= 0 ? this_index != index : seconds(event.timestamp, *first) > at_s) continue;
+        chosen = event;
+        chosen_index = this_index;
+        chosen_utime = event.decode<drc::footstep_plan_request_t>().utime;
+        response.reset();
+      } else if (event.channel == "FOOTSTEP_PLAN_RESPONSE" && chosen && !response) {
+        const auto plan = event.decode<drc::footstep_plan_t>();
+        if (plan.utime == chosen_utime) response = plan;
+      }
+    }
+    if (!chosen) {
+      std::fprintf(stderr, "plan-request-extract: %s: no FOOTSTEP_PLAN_REQUEST %s\n", log_path->c_str(),
+                   index >= 0 ? ("with index " + std::to_string(index)).c_str() : "at or before that time");
+      return 1;
+    }
+
+    const foothold::Config config = foothold::Config::load(args.get("--config", foothold::config_path("footstep_planner.yaml")));
+    const fp::PlannerParams defaults = fp::params_from_config(config);
+    const auto request = chosen->decode<drc::footstep_plan_request_t>();
+    fp::PlannerParams params;
+    const fp::Problem problem = fp::problem_from_request(request, defaults, &params);
+
+    const std::filesystem::path dir(*out_dir);
+    std::filesystem::create_directories(dir);
+    std::ostringstream regions;
+    regions << std::setprecision(9) << "{\"regions\":[";
+    for (std::size_t i = 0; i < problem.regions.size(); ++i) {
+      const fp::RegionInput& r = problem.regions[i];
+      regions << (i ? "," : "") << "\n{\"id\":" << r.id << ",\"plane\":[" << r.plane_W[0] << ',' << r.plane_W[1] << ','
+              << r.plane_W[2] << ',' << r.plane_W[3] << "],\"convex_pieces\":[[";
+      for (std::size_t k = 0; k < r.polygon_W.size(); ++k) regions << (k ? "," : "") << xyz(r.polygon_W[k]);
+      regions << "]]}";
+    }
+    regions << "\n]}\n";
+    write_file(dir / "regions.json", regions.str());
+    write_file(dir / "start.json", "{\"left\":" + foot_json(problem.start_left) +
+                                       ",\"right\":" + foot_json(problem.start_right) + "}\n");
+    std::ostringstream goal;
+    goal << std::setprecision(9) << "{\"position\":" << xyz(problem.goal.p_W) << ",\"yaw\":" << problem.goal.yaw_rad
+         << "}\n";
+    write_file(dir / "goal.json", goal.str());
+
+    std::ostringstream summary;
+    summary << std::setprecision(6) << "FOOTSTEP_PLAN_REQUEST " << chosen_index << " of " << *log_path << " at "
+            << seconds(chosen->timestamp, *first) << " s (utime " << request.utime << "): " << problem.regions.size()
+            << " regions, max " << params.max_steps << " steps, first foot "
+            << (problem.first_foot ? (*problem.first_foot == fp::Foot::kLeft ? "left" : "right") : "either")
+            << "\nre-plan it (with --config config/footstep_planner.yaml: the service's margins and deadline):\n"
+            << "  footstep-planner --regions " << (dir / "regions.json").string() << " --start "
+            << (dir / "start.json").string() << " --goal " << (dir / "goal.json").string() << " --max-steps "
+            << params.max_steps << " --output plan.json --render plan.png\n";
+    write_file(dir / "request.txt", summary.str());
+    if (response) {
+      std::ostringstream answer;
+      answer << std::setprecision(6) << "FOOTSTEP_PLAN_RESPONSE: " << response->num_steps << " footsteps\n";
+      for (const auto& step : response->footsteps) {
+        const auto& t = step.pos.translation;
+        answer << (step.is_right_foot ? "right " : "left ") << t.x << ' ' << t.y << ' ' << t.z << '\n';
+      }
+      write_file(dir / "response.txt", answer.str());
+    }
+    std::fputs(summary.str().c_str(), stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "plan-request-extract: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,131 @@
+// plan-request-extract on a log written here: it picks the request asked for (by index or
+// by time), and the files it writes make footstep-planner re-plan exactly that request —
+// the same regions, stance and goal — with the service's answer beside them.
+#include <gtest/gtest.h>
+
+#include <drc/footstep_plan_request_t.hpp>
+#include <drc/footstep_plan_t.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "foothold/common/eventlog.hpp"
+#include "foothold/common/geometry.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using foothold::make_isometry;
+using foothold::to_position_3d;
+
+// A floor rectangle as an iris region: the rows x >= x0, x <= x1, y >= y0, y <= y1.
+drc::iris_region_t rectangle(double x0, double x1, double y0, double y1, double z) {
+  const double rows[4][3] = {{-1, 0, -x0}, {1, 0, x1}, {0, -1, -y0}, {0, 1, y1}};
+  drc::iris_region_t r{};
+  r.lin_con.m = 4;
+  r.lin_con.n = 3;
+  r.lin_con.m_times_n = 12;
+  r.lin_con.A.assign(12, 0.0);
+  r.lin_con.b.assign(4, 0.0);
+  for (int k = 0; k < 4; ++k) {
+    for (int c = 0; c < 2; ++c) r.lin_con.A[c * 4 + k] = rows[k][c];
+    r.lin_con.b[k] = rows[k][2];
+  }
+  r.seed_pose = to_position_3d(make_isometry(0.5 * (x0 + x1), 0.5 * (y0 + y1), z, 0, 0, 0));
+  return r;
+}
+
+drc::footstep_t foot(double x, double y, double z, bool right) {
+  drc::footstep_t f{};
+  f.pos = to_position_3d(make_isometry(x, y, z, 0, 0, 0));
+  f.is_right_foot = right;
+  f.is_in_contact = true;
+  return f;
+}
+
+// A stance at x_m on the floor, a 12 cm step up at 0.6 m, the goal on it.
+drc::footstep_plan_request_t request(int64_t utime, double x_m) {
+  drc::footstep_plan_request_t req{};
+  req.utime = utime;
+  req.iris_regions = {rectangle(-0.5, 0.6, -0.6, 0.6, 0.0), rectangle(0.6, 2.0, -0.6, 0.6, 0.12)};
+  req.num_iris_regions = 2;
+  req.existing_steps = {foot(x_m, 0.13, 0, false), foot(x_m, -0.13, 0, true)};
+  req.num_existing_steps = 2;
+  req.goal_pos = to_position_3d(make_isometry(1.2, 0, 0.12, 0, 0, 0));
+  req.params.max_num_steps = 8;
+  req.params.leading_foot = drc::footstep_plan_params_t::LEAD_AUTO;
+  return req;
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+int run(const std::string& command) { return std::system(command.c_str()); }
+
+class PlanRequestExtract : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) / "foothold_plan_request_extract";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    log_ = (dir_ / "walk.lcmlog").string();
+    foothold::LogWriter writer(log_);
+    const int64_t t0 = 1'700'000'000'000'000;
+    drc::footstep_plan_t answer{};
+    answer.utime = 2002;
+    answer.footsteps = {foot(0.25, -0.13, 0.0, true)};
+    answer.num_steps = 1;
+    answer.iris_region_assignments = {0};
+    writer.write("FOOTSTEP_PLAN_REQUEST", t0, request(1001, 0.0));
+    writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, request(2002, 0.3));
+    writer.write("FOOTSTEP_PLAN_RESPONSE", t0 + 4'100'000, answer);
+  }
+
+  std::string tool(const std::string& args) const {
+    return std::string(FOOTHOLD_BINARY_DIR) + "/bin/plan-request-extract --log " + log_ + " " + args;
+  }
+
+  fs::path dir_;
+  std::string log_;
+};
+
+TEST_F(PlanRequestExtract, TheRequestAskedForReplansOffline) {
+  const fs::path out = dir_ / "second";
+  ASSERT_EQ(run(tool("--index 1 --output-dir " + out.string() + " > /dev/null")), 0);
+  const auto start = nlohmann::json::parse(slurp(out / "start.json"));
+  EXPECT_NEAR(start["left"][0].get<double>(), 0.3, 1e-9) << "not the second request's stance";
+  EXPECT_NEAR(start["right"][1].get<double>(), -0.13, 1e-9);
+  const auto regions = nlohmann::json::parse(slurp(out / "regions.json"))["regions"];
+  ASSERT_EQ(regions.size(), 2u);
+  EXPECT_NEAR(-regions[1]["plane"][3].get<double>() / regions[1]["plane"][2].get<double>(), 0.12, 1e-9);
+  EXPECT_NE(slurp(out / "response.txt").find("1 footsteps"), std::string::npos) << "the service's answer is missing";
+
+  const std::string planner = std::string(FOOTHOLD_BINARY_DIR) + "/bin/footstep-planner --regions " +
+                              (out / "regions.json").string() + " --start " + (out / "start.json").string() +
+                              " --goal " + (out / "goal.json").string() + " --output " + (out / "plan.json").string() +
+                              " --max-steps 8 --timeout-s 3 > /dev/null 2>&1";
+  ASSERT_EQ(run(planner), 0);
+  const auto plan = nlohmann::json::parse(slurp(out / "plan.json"));
+  ASSERT_FALSE(plan["steps"].empty());
+  EXPECT_NEAR(plan["steps"].back()["position"][2].get<double>(), 0.12, 1e-6) << "the plan does not step up to the goal";
+}
+
+TEST_F(PlanRequestExtract, AtPicksTheLastRequestBeforeThatTime) {
+  const fs::path out = dir_ / "first";
+  ASSERT_EQ(run(tool("--at 2.0 --output-dir " + out.string() + " > /dev/null")), 0);
+  EXPECT_NEAR(nlohmann::json::parse(slurp(out / "start.json"))["left"][0].get<double>(), 0.0, 1e-9);
+  EXPECT_FALSE(fs::exists(out / "response.txt")) << "the answer to the second request was given to the first";
+  EXPECT_NE(run(tool("--index 5 --output-dir " + (dir_ / "none").string() + " 2> /dev/null")), 0);
+  EXPECT_NE(run(tool("--at 1 --index 0 --output-dir " + out.string() + " 2> /dev/null")), 0);
+}
+
+}  // namespace
