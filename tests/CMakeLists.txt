@@ -1,7 +1,8 @@
 # Tests: one GoogleTest executable per module, run through CTest.
 #
 # foothold_add_gtest(NAME SOURCES a.cpp ... LIBS lib ... [NETNS] [TIMEOUT s] [LABELS l ...])
-#   Test sources can include "process.hpp" (tests/support/) to run real executables.
+#   Test sources can include "process.hpp" (tests/support/) to run real executables and
+#   "drc_messages.hpp" for hand-built DRC planning messages.
 #   NETNS runs the test inside a private network namespace (scripts/netns-run): lo up,
 #   multicast routed on lo, LCM_DEFAULT_URL with ttl=0. Every test that opens LCM uses it,
 #   so no test traffic ever leaves the machine.

@@ -3,39 +3,17 @@
 #include "foothold/common/validate.hpp"
 #include "foothold/footstep_planner/lcm_convert.hpp"
 #include "foothold/footstep_planner/scenes.hpp"
+#include "drc_messages.hpp"
 #include "independent_check.hpp"
 
 #include <gtest/gtest.h>
 
 using namespace foothold;
 using namespace foothold::footstep_planner;
+using foothold::testing::rectangle_region;
+using foothold::testing::stance_foot;
 
 namespace {
-
-// An iris region for an axis-aligned rectangle at height z: four x-y rows and two yaw rows
-// (which the conversion must ignore).
-drc::iris_region_t rectangle_region(double x0, double x1, double y0, double y1, double z) {
-  drc::iris_region_t r{};
-  const double rows[6][4] = {{1, 0, 0, x1}, {-1, 0, 0, -x0}, {0, 1, 0, y1}, {0, -1, 0, -y0}, {0, 0, 1, 3}, {0, 0, -1, 3}};
-  r.lin_con.m = 6;
-  r.lin_con.n = 3;
-  r.lin_con.m_times_n = 18;
-  r.lin_con.A.assign(18, 0.0);
-  r.lin_con.b.assign(6, 0.0);
-  for (int k = 0; k < 6; ++k) {
-    for (int c = 0; c < 3; ++c) r.lin_con.A[c * 6 + k] = rows[k][c];
-    r.lin_con.b[k] = rows[k][3];
-  }
-  r.seed_pose = to_position_3d(make_isometry(0.5 * (x0 + x1), 0.5 * (y0 + y1), z, 0, 0, 0));
-  return r;
-}
-
-drc::footstep_t stance_foot(double x, double y, double z, bool right) {
-  drc::footstep_t f{};
-  f.pos = to_position_3d(make_isometry(x, y, z, 0, 0, 0));
-  f.is_right_foot = right;
-  return f;
-}
 
 drc::footstep_plan_request_t step_up_request() {
   drc::footstep_plan_request_t req{};

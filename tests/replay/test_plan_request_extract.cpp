@@ -16,45 +16,23 @@
 
 #include "foothold/common/eventlog.hpp"
 #include "foothold/common/geometry.hpp"
+#include "drc_messages.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using foothold::make_isometry;
 using foothold::to_position_3d;
-
-// A floor rectangle as an iris region: the rows x >= x0, x <= x1, y >= y0, y <= y1.
-drc::iris_region_t rectangle(double x0, double x1, double y0, double y1, double z) {
-  const double rows[4][3] = {{-1, 0, -x0}, {1, 0, x1}, {0, -1, -y0}, {0, 1, y1}};
-  drc::iris_region_t r{};
-  r.lin_con.m = 4;
-  r.lin_con.n = 3;
-  r.lin_con.m_times_n = 12;
-  r.lin_con.A.assign(12, 0.0);
-  r.lin_con.b.assign(4, 0.0);
-  for (int k = 0; k < 4; ++k) {
-    for (int c = 0; c < 2; ++c) r.lin_con.A[c * 4 + k] = rows[k][c];
-    r.lin_con.b[k] = rows[k][2];
-  }
-  r.seed_pose = to_position_3d(make_isometry(0.5 * (x0 + x1), 0.5 * (y0 + y1), z, 0, 0, 0));
-  return r;
-}
-
-drc::footstep_t foot(double x, double y, double z, bool right) {
-  drc::footstep_t f{};
-  f.pos = to_position_3d(make_isometry(x, y, z, 0, 0, 0));
-  f.is_right_foot = right;
-  f.is_in_contact = true;
-  return f;
-}
+using foothold::testing::rectangle_region;
+using foothold::testing::stance_foot;
 
 // A stance at x_m on the floor, a 12 cm step up at 0.6 m, the goal on it.
 drc::footstep_plan_request_t request(int64_t utime, double x_m) {
   drc::footstep_plan_request_t req{};
   req.utime = utime;
-  req.iris_regions = {rectangle(-0.5, 0.6, -0.6, 0.6, 0.0), rectangle(0.6, 2.0, -0.6, 0.6, 0.12)};
+  req.iris_regions = {rectangle_region(-0.5, 0.6, -0.6, 0.6, 0.0), rectangle_region(0.6, 2.0, -0.6, 0.6, 0.12)};
   req.num_iris_regions = 2;
-  req.existing_steps = {foot(x_m, 0.13, 0, false), foot(x_m, -0.13, 0, true)};
+  req.existing_steps = {stance_foot(x_m, 0.13, 0, false), stance_foot(x_m, -0.13, 0, true)};
   req.num_existing_steps = 2;
   req.goal_pos = to_position_3d(make_isometry(1.2, 0, 0.12, 0, 0, 0));
   req.params.max_num_steps = 8;
@@ -82,7 +60,7 @@ class PlanRequestExtract : public ::testing::Test {
     const int64_t t0 = 1'700'000'000'000'000;
     drc::footstep_plan_t answer{};
     answer.utime = 2002;
-    answer.footsteps = {foot(0.25, -0.13, 0.0, true)};
+    answer.footsteps = {stance_foot(0.25, -0.13, 0.0, true)};
     answer.num_steps = 1;
     answer.iris_region_assignments = {0};
     writer.write("FOOTSTEP_PLAN_REQUEST", t0, request(1001, 0.0));
