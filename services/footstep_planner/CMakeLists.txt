@@ -3,6 +3,7 @@ add_library(foothold_footstep_planner
   src/banded_qp.cpp
   src/regions.cpp
   src/planner.cpp
+  src/guide.cpp
   src/swing_profile.cpp
   src/io.cpp
   src/render.cpp

@@ -204,5 +204,45 @@ TEST(RegionMargins, CoplanarAndStackedNeighboursAreNotCrease) {
   EXPECT_NEAR(extent_of(regions[1]).y_hi, 0.1, 1e-9);
 }
 
+TEST(RegionMargins, AWallSliverCutsOnlyAroundItself) {
+  // A wall face (nearly vertical, so not walkable) standing 10 cm above the ground, seen
+  // from above: a 4 mm wide parallelogram along y with 2° corners (its top edge is offset
+  // along the wall). Its edges moved out by the margin alone meet about 3 m beyond those
+  // corners and cut a band along the wall's line out of any ground there (eod_cinders lost
+  // a cinder layer's far side that way). Ground beyond the wall's ends must stay whole; the
+  // ground around it loses the wall and its margin only.
+  PlannerParams params;  // obstacle_margin_m 0.06
+  const Eigen::Vector3d n = Eigen::Vector3d(1.0, 0.0, 0.01).normalized();
+  RegionInput wall;
+  wall.id = 5;
+  for (const auto& [y, z] : {std::pair{-0.2, 0.1}, std::pair{0.2, 0.1}, std::pair{0.3, 0.5}, std::pair{-0.1, 0.5}})
+    wall.polygon_W.emplace_back(1.0 - 0.01 * z, y, z);
+  wall.plane_W << n, -n.dot(wall.polygon_W[0]);
+  std::vector<std::string> notes;
+  const auto regions = preprocess_regions({box_top(0, 0.5, 1.5, -0.3, 0.4, 0.0), box_top(1, 0.5, 1.5, 0.45, 2.0, 0.0),
+                                           box_top(2, 0.5, 1.5, -2.0, -0.35, 0.0), wall},
+                                          params, &notes);
+  int beyond = 0;
+  for (const Region& r : regions) {
+    if (r.id == 0) continue;
+    ++beyond;
+    const Extent e = extent_of(r);
+    EXPECT_NEAR(e.x_lo, 0.5, 1e-9) << r.id;
+    EXPECT_NEAR(e.x_hi, 1.5, 1e-9) << r.id;
+    EXPECT_NEAR(e.y_hi - e.y_lo, r.id == 1 ? 1.55 : 1.65, 1e-9) << r.id;
+  }
+  EXPECT_EQ(beyond, 2);
+  auto free_at = [&](double x, double y) {
+    for (const Region& r : regions)
+      if (r.id == 0 && r.signed_distance(Eigen::Vector2d(x, y)) <= 0.0) return true;
+    return false;
+  };
+  EXPECT_FALSE(free_at(0.995, 0.05));  // on the wall
+  EXPECT_FALSE(free_at(1.04, 0.05));   // within the margin
+  EXPECT_FALSE(free_at(0.995, 0.34));  // within the margin of its end
+  EXPECT_TRUE(free_at(1.07, 0.05));
+  EXPECT_TRUE(free_at(0.93, 0.05));
+}
+
 }  // namespace
 }  // namespace foothold::footstep_planner

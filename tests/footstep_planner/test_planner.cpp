@@ -317,7 +317,7 @@ TEST(Planner, PeakPalletTooHighIsNotClimbed) {
 
 TEST(Planner, LongWalkIsChainedToTheGoal) {
   // 5.5 m of floor needs about 20 steps: more than one window (horizon_steps = 10), so
-  // the plan is chained along the region corridor, valid end to end.
+  // the plan follows the guide with windows along it, valid end to end.
   const Problem p = scenes::flat(5.5, 0.0, 0.0);
   PlannerParams params = test_params();
   params.max_steps = 40;
@@ -326,6 +326,38 @@ TEST(Planner, LongWalkIsChainedToTheGoal) {
   expect_reaches_goal(p, params, plan);
   EXPECT_GT(static_cast<int>(plan.steps.size()), params.horizon_steps);
   EXPECT_LE(plan.solve_ms, 2000.0 + 500.0);  // the deadline, checked between nodes
+}
+
+TEST(Planner, LongRowOfAlternatingStonesFollowsTheGuide) {
+  // 14 stones 0.28 × 0.18 m, 0.3 m apart, alternately left (y = +0.13) and right of the
+  // line: each holds one foot, and only the foot of its side (the other would have to
+  // cross over). About 16 steps: longer than one window, so the plan follows the guide;
+  // the first stone is 0.3 m ahead of the start feet, at the edge of the windows' reach
+  // lens but inside the validator's reach box.
+  Problem p;
+  p.regions.push_back(scenes::rectangle(0, {-0.15, 0.0, 0.0}, 0.5, 1.0));
+  for (int k = 0; k < 14; ++k)
+    p.regions.push_back(scenes::rectangle(1 + k, {0.3 + 0.3 * k, k % 2 == 0 ? 0.13 : -0.13, 0.0}, 0.28, 0.18));
+  p.regions.push_back(scenes::rectangle(15, {4.675, 0.0, 0.0}, 0.55, 1.0));
+  scenes::stand_at_origin(&p);
+  p.goal.p_W = Eigen::Vector3d(4.6, 0.0, 0.0);
+  PlannerParams params = test_params();
+  params.max_steps = 40;
+  params.timeout_s = 2.0;
+  const Plan plan = plan_footsteps(p, params);
+  expect_reaches_goal(p, params, plan);
+  EXPECT_EQ(plan.status, PlanStatus::kFeasible);  // stitched: nothing proven overall
+  EXPECT_DOUBLE_EQ(plan.gap, 1.0);
+  // Every stone is used, each by the foot of its side.
+  std::vector<int> used(16, 0);
+  for (const PlannedStep& st : plan.steps) {
+    ++used[st.region_id];
+    if (st.region_id >= 1 && st.region_id <= 14) {
+      EXPECT_EQ(st.foot, (st.region_id - 1) % 2 == 0 ? Foot::kLeft : Foot::kRight);
+    }
+  }
+  for (int k = 1; k <= 14; ++k) EXPECT_GE(used[k], 1) << "stone " << k;
+  EXPECT_LE(plan.solve_ms, 2000.0 + 500.0);
 }
 
 TEST(Planner, PiecesOfOneRegionHoldAFootAcrossTheirCut) {

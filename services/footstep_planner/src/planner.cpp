@@ -28,6 +28,7 @@
 // more than max_steps: infeasible at once; fewer steps than the graph allows: skipped).
 #include "foothold/footstep_planner/planner.hpp"
 #include "foothold/footstep_planner/banded_qp.hpp"
+#include "guide.hpp"
 #include "internal.hpp"
 
 #include <algorithm>
@@ -1372,8 +1373,8 @@ Plan solve_window(const Problem& problem, const PlannerParams& params, const std
   return plan;
 }
 
-// Long plans (more than params.horizon_steps): receding-horizon windows along a region
-// corridor. Each window plans at most window_steps steps towards a waypoint about a
+// Long plans whose guide found no step at all (see solve_guided): receding-horizon windows
+// along a region corridor. Each window plans at most window_steps steps towards a waypoint about a
 // window's walk ahead (or to the goal once it is within reach) and keeps all but its last
 // two steps, which only square the stance up. The result is valid end to end but not
 // proven optimal.
@@ -1531,6 +1532,164 @@ Plan solve_chained(const Problem& problem, const PlannerParams& params, const st
   return plan;
 }
 
+// Long plans along a guide (plan_guide: a valid chain of stances from the start to the
+// goal). Invariant: the guide's next step is valid from the stance the plan has reached.
+// Each window re-plans the guide's next window_steps steps as a mixed-integer problem aimed
+// at the guide's stance after them (warm-started with the guide's own steps); its plan is
+// kept when it reaches that stance, takes no more steps and the guide's following step is
+// valid from where it ends (so the invariant holds) or a new guide is found from there,
+// else the guide's steps are kept. The last window aims at the goal and is searched for
+// optimality. Whatever happens, the guide's remaining steps finish the plan, so a found
+// guide always gives a plan that reaches the goal. `guide` may instead lead only to the
+// stance nearest the goal that its search found (`exhausted`: it closed every stance);
+// then the plan approaches the goal and says so.
+Plan solve_guided(const Problem& problem, const PlannerParams& params, const std::vector<Region>& regions,
+                  std::vector<PlannedStep> guide, bool exhausted, Clock::time_point deadline) {
+  Plan plan;
+  Problem window;
+  window.start_left = problem.start_left;
+  window.start_right = problem.start_right;
+  window.first_foot = guide.front().foot;
+  std::vector<PlannedStep> steps;
+  auto take = [&](const PlannedStep& st) {
+    steps.push_back(st);
+    (st.foot == Foot::kLeft ? window.start_left : window.start_right) = FootPose{st.p_W, st.rpy_rad.z()};
+    window.first_foot = other(st.foot);
+  };
+  // Is guide step k valid from the current stance?
+  auto connects = [&](size_t k) {
+    return k >= guide.size() || (guide[k].foot == *window.first_foot &&
+                                 validate_plan_on(regions, window, params, {guide[k]}, 1e-6).empty());
+  };
+  size_t n = guide.size();
+  size_t i = 0;
+  int kept_windows = 0, guide_windows = 0;
+  bool final_optimal = false;
+  while (i < n) {
+    const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
+    if (left_s < 0.02) break;
+    const bool final = n - i <= static_cast<size_t>(params.window_steps);
+    const size_t t = final ? n : i + params.window_steps;
+    PlannerParams wp = params;
+    wp.min_steps = 1;
+    wp.max_steps = final ? std::min<int>(params.horizon_steps, params.max_steps - static_cast<int>(steps.size()))
+                         : static_cast<int>(t - i);
+    if (final) {
+      window.goal = problem.goal;
+      wp.relative_gap = std::max(params.relative_gap, 0.02);
+    } else {
+      const PlannedStep& a = guide[t - 1];
+      const PlannedStep& b = guide[t - 2];
+      window.goal.p_W = 0.5 * (a.p_W + b.p_W);
+      window.goal.yaw_rad = a.rpy_rad.z() + 0.5 * wrap_pi(b.rpy_rad.z() - a.rpy_rad.z());
+    }
+    const std::vector<PlannedStep> seed(guide.begin() + i, guide.begin() + t);
+    const double slice_s = std::min(left_s, std::max(0.05, (final ? 0.25 : 0.1) * params.timeout_s));
+    const auto slice = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(slice_s));
+    Plan w = solve_window(window, wp, regions, &seed, slice, final);
+    plan.nodes += w.nodes;
+    plan.qp_iterations += w.qp_iterations;
+    plan.qp_failures += w.qp_failures;
+    const Problem before = window;
+    const size_t kept_before = steps.size();
+    bool kept = false;
+    if (!w.steps.empty() && w.steps.front().foot == *window.first_foot) {
+      if (final) {
+        // Kept when it reaches the goal, or (a guide that only approaches it) ends nearer.
+        const std::vector<PlannedStep> rest(guide.begin() + i, guide.end());
+        const double miss_m = goal_miss_m(window, w.steps);
+        kept = miss_m <= params.goal_tolerance_m || miss_m < goal_miss_m(window, rest) - 1e-9;
+        if (kept) {
+          for (const PlannedStep& st : w.steps) take(st);
+          final_optimal = w.status == PlanStatus::kOptimal;
+          i = n;
+        }
+      } else if (goal_miss_m(window, w.steps) <= params.goal_tolerance_m) {
+        // Ending with the foot the guide placed last, the guide goes on at t; with the
+        // other foot, at t - 1. No more steps than the guide's they replace, so the plan
+        // never outgrows the guide (nor max_steps).
+        const size_t next = w.steps.back().foot == guide[t - 1].foot ? t : t - 1;
+        for (const PlannedStep& st : w.steps) take(st);
+        kept = w.steps.size() <= next - i && connects(next);
+        if (kept) {
+          i = next;
+        } else {
+          // The guide does not go on from where the window ends: a new guide from there
+          // (found within a short slice) keeps the window.
+          const auto by = std::min(deadline, Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                                std::chrono::duration<double>(0.05 * params.timeout_s)));
+          const GuideResult again = plan_guide(window, params, regions, problem.goal.p_W.head<2>(), by);
+          kept = w.steps.size() <= t - i && !again.steps.empty() &&
+                 steps.size() + again.steps.size() <= static_cast<size_t>(params.max_steps);
+          if (kept) {
+            guide = again.steps;
+            n = guide.size();
+            i = 0;
+          }
+        }
+      }
+    }
+    if (kept) {
+      ++kept_windows;
+      continue;
+    }
+    steps.resize(kept_before);
+    window = before;
+    for (size_t k = i; k < t; ++k) take(guide[k]);
+    i = t;
+    ++guide_windows;
+  }
+  for (; i < n; ++i) take(guide[i]);
+  // Squaring up: the guide stops at the first stance within the tolerance, and its last
+  // window may not be kept. One or two more steps onto the goal stance's own foot poses
+  // are added when that lowers the exact cost (a step costs step_cost; the goal terms
+  // weigh 1000 per m² and 100 per rad²) and the stance stays at the goal.
+  int squared = 0;
+  if (goal_miss_m(problem, steps) <= params.goal_tolerance_m && !final_optimal) {
+    std::vector<PlannedStep> longer = steps;
+    FootPose feet[2] = {window.start_left, window.start_right};
+    Foot mover = *window.first_foot;
+    double best_cost = plan_cost(problem, params, steps);
+    size_t best_size = steps.size();
+    for (int k = 0; k < 2 && longer.size() < static_cast<size_t>(params.max_steps); ++k) {
+      const double g = problem.goal.yaw_rad;
+      const Eigen::Vector2d target = problem.goal.p_W.head<2>() +
+                                     0.5 * side_sign(mover) * params.nominal_width_m * Eigen::Vector2d(-std::sin(g), std::cos(g));
+      PlannedStep st;
+      if (!nearest_step(params, regions, feet[mover == Foot::kLeft ? 1 : 0], mover, target, g, &st)) break;
+      longer.push_back(st);
+      feet[mover == Foot::kLeft ? 0 : 1] = FootPose{st.p_W, st.rpy_rad.z()};
+      mover = other(mover);
+      const double cost = plan_cost(problem, params, longer);
+      if (goal_miss_m(problem, longer) <= params.goal_tolerance_m && cost < best_cost - 1e-9) {
+        best_cost = cost;
+        best_size = longer.size();
+      }
+    }
+    squared = static_cast<int>(best_size - steps.size());
+    for (size_t k = steps.size(); k < best_size; ++k) take(longer[k]);
+  }
+  plan.steps = steps;
+  plan.cost = plan_cost(problem, params, steps);
+  plan.gap = 1.0;  // stitched windows prove nothing about the whole plan
+  std::ostringstream why;
+  why << "guided windows (not proven optimal): " << kept_windows << " window plan(s) kept, " << guide_windows
+      << " guide segment(s)" << (final_optimal ? ", final window optimal" : "")
+      << (squared ? ", " + std::to_string(squared) + " step(s) squaring up at the goal" : std::string());
+  plan.message = why.str();
+  const double miss_m = goal_miss_m(problem, steps);
+  if (miss_m > params.goal_tolerance_m) {
+    std::ostringstream head;
+    head.precision(3);
+    head << "goal not reached: the plan ends " << miss_m << " m from it, at the stance nearest to it that the guide found (";
+    plan.status = PlanStatus::kTimeout;
+    plan.message = head.str() + (exhausted ? "it closed every stance it generates" : "its search timed out") + "); " + plan.message;
+  } else {
+    plan.status = PlanStatus::kFeasible;
+  }
+  return plan;
+}
+
 }  // namespace
 
 double sector_chord_error(double sector_rad) {
@@ -1581,19 +1740,45 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
     plan = solve_window(problem, params, regions, previous, deadline);
     return finish(plan.status, "");
   }
-  // A long budget of steps: first one window (most goals need far fewer steps than the
-  // budget); when it cannot reach the goal, chained windows along the region corridor.
-  // A window's optimum is optimal overall when it costs less than the step costs alone of
-  // any longer plan.
+  // A long budget of steps. First the guide: a valid chain of stances to the goal, found by
+  // best-first search over exact footholds. When it is short (or missing), one direct
+  // window (most goals need far fewer steps than the budget; warm-started with the guide):
+  // its optimum is optimal overall when it costs less than the step costs alone of any
+  // longer plan. Otherwise windows along the guide; without a guide, chained windows along
+  // the region corridor.
   PlannerParams first = params;
   first.max_steps = std::max(params.horizon_steps, params.min_steps);
-  const auto first_deadline =
-      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.6 * params.timeout_s));
-  Plan one = solve_window(problem, first, regions, previous, first_deadline);
-  if (one.status == PlanStatus::kOptimal || one.status == PlanStatus::kFeasible) {
-    plan = std::move(one);
-    const bool beats_longer = plan.cost < params.step_cost * (first.max_steps + 1);
-    if (plan.status == PlanStatus::kOptimal && !beats_longer) plan.status = PlanStatus::kFeasible;
+  auto at = [&](double fraction) {
+    return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(fraction * params.timeout_s));
+  };
+  GuideResult guide;
+  {
+    Search full(problem, params, regions);
+    if (unreachable_goal(full.steps_to_goal_lower_bound(), params.max_steps).empty())
+      guide = plan_guide(problem, params, regions, problem.goal.p_W.head<2>(), at(0.3));
+  }
+  if (static_cast<int>(guide.steps.size()) > params.max_steps) guide.steps.swap(guide.closest);
+  if (static_cast<int>(guide.closest.size()) > params.max_steps) guide.closest.resize(params.max_steps);
+  const bool short_guide = !guide.steps.empty() && static_cast<int>(guide.steps.size()) <= first.max_steps + 2;
+  Plan one;
+  if (guide.steps.empty() || short_guide) {
+    const bool seed = !previous && short_guide && static_cast<int>(guide.steps.size()) <= first.max_steps;
+    one = solve_window(problem, first, regions, seed ? &guide.steps : previous, at(guide.steps.empty() ? 0.6 : 0.5));
+    if (one.status == PlanStatus::kOptimal || one.status == PlanStatus::kFeasible) {
+      plan = std::move(one);
+      const bool beats_longer = plan.cost < params.step_cost * (first.max_steps + 1);
+      if (plan.status == PlanStatus::kOptimal && !beats_longer) plan.status = PlanStatus::kFeasible;
+      return finish(plan.status, "");
+    }
+  }
+  if (!guide.steps.empty() || !guide.closest.empty()) {
+    // Without a way to the goal, the guide's way towards the nearest stance it found.
+    Plan guided = solve_guided(problem, params, regions, guide.steps.empty() ? guide.closest : guide.steps,
+                               guide.exhausted, deadline);
+    guided.nodes += one.nodes;
+    guided.qp_iterations += one.qp_iterations;
+    guided.qp_failures += one.qp_failures;
+    plan = std::move(guided);
     return finish(plan.status, "");
   }
   Plan chained = solve_chained(problem, params, regions, deadline);

@@ -163,6 +163,31 @@ double area(const std::vector<Eigen::Vector2d>& poly) {
   return 0.5 * std::abs(a2);
 }
 
+// Half-planes a·p <= b whose intersection is the convex polygon q grown by margin_m: each
+// edge moved out by the margin, and where two edges meet at an acute corner (a box side
+// seen from above is a sliver with corners of a degree or less) a bevel through the
+// corner's bisector, margin_m beyond it. Without the bevels the moved edges of a sliver
+// meet metres beyond its ends and cut a band along its line out of every region there
+// (eod_cinders: a cinder wall's sliver cut the top layer's far edge off). Every point
+// outside the grown set is still at least margin_m from q (the bisector lies in the
+// corner's normal cone, so no point of q is beyond the corner along it).
+std::vector<Eigen::Vector2d> grown_halfplanes(const std::vector<Eigen::Vector2d>& q, double margin_m,
+                                              std::vector<double>* offsets) {
+  std::vector<Eigen::Vector2d> normals = edge_normals(q, offsets);
+  for (double& o : *offsets) o += margin_m;
+  const size_t n = q.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = normals[(i + n - 1) % n];
+    const Eigen::Vector2d& b = normals[i];
+    // The mitre reaches margin / cos(half the turn) from the corner: bevel beyond 2×.
+    if (a.dot(b) >= -0.5) continue;
+    const Eigen::Vector2d bisector = (a + b).norm() > 1e-12 ? Eigen::Vector2d((a + b).normalized()) : Eigen::Vector2d(-a.y(), a.x());
+    normals.push_back(bisector);
+    offsets->push_back(bisector.dot(q[i]) + margin_m);
+  }
+  return normals;
+}
+
 // Convex pieces of P \ (Q grown by margin_m): each lies outside one of Q's edges (moved out
 // by the margin) and inside the edges taken before it. The edge whose outside keeps the
 // most of what is left goes first, so the pieces are as large as they can be: a stair tread
@@ -171,8 +196,7 @@ double area(const std::vector<Eigen::Vector2d>& poly) {
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
                                                    const std::vector<Eigen::Vector2d>& q, double margin_m) {
   std::vector<double> off;
-  const std::vector<Eigen::Vector2d> nq = edge_normals(q, &off);
-  for (double& o : off) o += margin_m;
+  const std::vector<Eigen::Vector2d> nq = grown_halfplanes(q, margin_m, &off);
   std::vector<std::vector<Eigen::Vector2d>> pieces;
   std::vector<Eigen::Vector2d> rest = p;
   std::vector<bool> used(nq.size(), false);
@@ -335,13 +359,11 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
         std::vector<double> off;
-        const auto normals = edge_normals(top.polygon_xy, &off);
+        const auto normals = grown_halfplanes(top.polygon_xy, params.obstacle_margin_m, &off);
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
-          for (const auto& v : piece) {
-            disjoint = disjoint && normals[e].dot(v) >= off[e] + params.obstacle_margin_m - 1e-9;
-          }
+          for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
         }
         if (disjoint) next.push_back(piece);
         else for (auto& sub : subtract(piece, top.polygon_xy, params.obstacle_margin_m)) next.push_back(std::move(sub));

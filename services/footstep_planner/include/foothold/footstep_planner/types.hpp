@@ -68,12 +68,12 @@ struct PlannerParams {
   double max_step_down_m = 0.25;
   int max_steps = 10;
   int min_steps = 1;
-  /// Plans allowed more steps than this are built from receding-horizon windows of at
-  /// most this many steps along a region corridor (valid, not proven optimal), after one
-  /// window has tried to reach the goal directly.
+  /// Plans allowed more steps than this follow a guide (a best-first search over exact
+  /// footholds to the goal) with mixed-integer windows along it (valid, not proven
+  /// optimal); a short guide lets one window of this many steps try the goal directly.
   int horizon_steps = 10;
-  /// Steps per receding-horizon window of such a long plan: short windows are small
-  /// mixed-integer problems, each aimed at a corridor waypoint about 0.2 m per step ahead.
+  /// Steps per window along the guide of such a long plan: each re-plans that many of the
+  /// guide's steps as a small mixed-integer problem aimed at the guide's stance after them.
   int window_steps = 6;
   /// Cost weights on [x y z roll pitch yaw] of each step relative to the previous foot's
   /// nominal placement (roll and pitch follow the terrain and are not costed).
@@ -113,8 +113,8 @@ struct PlannerParams {
 enum class PlanStatus { kOptimal, kFeasible, kInfeasible, kTimeout };
 /// "optimal": proven within relative_gap. "feasible": a valid plan, optimality not proven
 /// before the deadline. "timeout": the deadline passed before a valid plan reaching the
-/// goal was found, or a long plan's chained windows gave up short of it (nothing proven
-/// either way). "infeasible": proven that no plan reaches the goal, or the input leaves
+/// goal was found, or a long plan stops short of it (its guide found no way within its
+/// search and the plan walks to the nearest stance found; nothing proven either way). "infeasible": proven that no plan reaches the goal, or the input leaves
 /// nothing to plan on (see message). With infeasible or timeout, `steps` may still hold the
 /// best valid plan towards the goal (never when the input itself was unusable).
 const char* status_name(PlanStatus status);
