@@ -14,9 +14,11 @@ max_step_up_m: 0.25
 max_step_down_m: 0.25
 max_steps: 10
 min_steps: 1
-horizon_steps: 10              # longer plans: one direct window this long, then receding-horizon windows
-window_steps: 6                # steps per receding-horizon window along the region corridor
-rounded_reach: false           # true: four-disc reach (more of the box's corners); false: the two-disc lens
+horizon_steps: 10              # longer plans: a guide (best-first over exact footholds), then windows along it
+window_steps: 6                # steps per window re-planned along the guide
+rounded_reach: true            # four discs, the reach box with rounded corners: the two-disc lens cannot take
+                               # forward 0.3 m at width 0.2 m, and on fused stereo the step from the DRC entry
+                               # pallet's edge onto the ramp needs 0.33 m
 relative_weights: [1, 1, 1, 0, 0, 0.05]
 final_relative_weights: [10, 10, 10, 0, 0, 1]
 goal_weights: [1000, 1000, 0, 0, 0, 100]
@@ -32,7 +34,7 @@ goal_tolerance_m: 0.1          # a goal on a region counts as reached within thi
 # edge_margin_m (less on pieces barely longer than a foot, such as stair treads). One-shot
 # runs take polygons as exact (edge 0, obstacle 0.06) unless given this file.
 obstacle_margin_m: 0.02        # keep feet on a lower region this far from terrain standing on it
-edge_margin_m: 0.04            # then move every region edge in this far
+edge_margin_m: 0.03            # then move every region edge in this far
 # Each step's swing apex clears the highest region under the grown sole along its path
 # (a ramp's near edge can stand higher than both footholds).
 swing:
