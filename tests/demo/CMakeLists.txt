@@ -26,3 +26,12 @@ add_test(NAME test_demo_walks_drc_course
 set_tests_properties(test_demo_walks_drc_course PROPERTIES
   TIMEOUT 840 RUN_SERIAL TRUE LABELS "e2e;long"
   ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
+
+# The thesis' lab course (14 rows of cinder blocks: stacks of 1-3, tops tilted 15° in pitch
+# and roll, cracks between blocks) at 4 s steps: about 3-4 minutes, labelled "long".
+add_test(NAME test_demo_walks_lab_course
+  COMMAND "${CMAKE_SOURCE_DIR}/scripts/demo" --terrain "${CMAKE_SOURCE_DIR}/config/terrain/thesis_lab_course.yaml"
+          --timeout 600)
+set_tests_properties(test_demo_walks_lab_course PROPERTIES
+  TIMEOUT 840 RUN_SERIAL TRUE LABELS "e2e;long"
+  ENVIRONMENT "FOOTHOLD_BIN=${CMAKE_BINARY_DIR}/bin;FOOTHOLD_CONFIG=${CMAKE_SOURCE_DIR}/config")
