@@ -155,6 +155,11 @@ bool LcmNode::spin_once(double timeout_s) {
   const int n = ::poll(fds, g_signal_pipe[0] >= 0 ? 2 : 1, static_cast<int>(std::ceil(wait_s * 1e3)));
   if (n > 0 && (fds[0].revents & POLLIN)) {
     if (lcm_->handle() != 0) log::error("LCM handle() failed");
+    for (int handled = 1; handled < kMaxMessagesPerSpin && !stopping(); ++handled) {
+      const int status = lcm_->handleTimeout(0);
+      if (status < 0) log::error("LCM handleTimeout() failed");
+      if (status <= 0) break;
+    }
   }
   if (n > 0 && g_signal_pipe[0] >= 0 && (fds[1].revents & POLLIN)) {
     char drain[16];

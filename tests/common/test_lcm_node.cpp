@@ -4,8 +4,10 @@
 #include <bot_core/planar_lidar_t.hpp>
 #include <bot_core/pose_t.hpp>
 
+#include <chrono>
 #include <csignal>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include "foothold/common/lcm_node.hpp"
@@ -63,6 +65,33 @@ TEST(LcmNode, PublishSubscribeRoundTripOverMulticast) {
   ASSERT_TRUE(spin_until(subscriber, [&] { return received.size() == 5; }));
   EXPECT_EQ(received, (std::vector<double>{0, 1, 2, 3, 4}));
   EXPECT_EQ(subscriber.dropped(), 0u);
+}
+
+// A timer sees every message that arrived before it ran: a node whose timer renders from
+// the latest pose must not work from a pose that is still queued behind older ones.
+TEST(LcmNode, ATimerRunsAfterEveryQueuedMessage) {
+  LcmNode publisher;
+  LcmNode subscriber;
+  double latest_x = -1.0;
+  int received = 0;
+  subscriber.subscribe<bot_core::pose_t>("POSE_BODY", [&](const bot_core::pose_t& pose, const Received&) {
+    latest_x = pose.pos[0];
+    ++received;
+  });
+  std::vector<double> seen_by_timer;
+  std::vector<int> received_by_timer;
+  subscriber.every(0.02, [&] {
+    seen_by_timer.push_back(latest_x);
+    received_by_timer.push_back(received);
+  });
+  constexpr int kPoses = 20;  // few enough for the socket buffer: a burst of 50 loses some on loopback
+  for (int i = 0; i < kPoses; ++i) ASSERT_TRUE(publisher.publish("POSE_BODY", make_pose(now_utime(), i)));
+  // The timer falls due while every pose waits in the socket: the spin that runs it must
+  // hand it the newest pose, not the first.
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  ASSERT_TRUE(spin_until(subscriber, [&] { return !seen_by_timer.empty(); }));
+  EXPECT_EQ(received_by_timer.front(), kPoses) << "the timer ran with poses still queued";
+  EXPECT_EQ(seen_by_timer.front(), kPoses - 1.0);
 }
 
 TEST(LcmNode, TruncatedAndForeignMessagesAreDroppedWithOneLogLine) {

@@ -62,9 +62,15 @@ class LcmNode {
 
   /// Handles messages and timers until stop() or SIGINT/SIGTERM. Returns 0.
   int run();
-  /// Handles at most one message or due timers, waiting up to timeout_s. Returns false
-  /// once stop() was called or a signal arrived.
+  /// Waits up to timeout_s for a message or a due timer, handles every message already
+  /// queued (at most kMaxMessagesPerSpin), then the due timers. Returns false once stop()
+  /// was called or a signal arrived.
   bool spin_once(double timeout_s);
+  /// Draining the queue before the timers keeps state a timer uses fresh: one message per
+  /// spin let multisense-sim's 200 Hz POSE_BODY back up behind its rendering timer, so
+  /// frames were rendered from poses up to 0.8 s old. The cap keeps a flood from starving
+  /// the timers.
+  static constexpr int kMaxMessagesPerSpin = 1000;
   /// Makes run() return; safe from handlers and timers.
   void stop() { stop_requested_ = true; }
   bool stopping() const;
