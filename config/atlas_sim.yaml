@@ -6,8 +6,8 @@ rate_hz: 200                  # ATLAS_STATE and ATLAS_STEP_FEEDBACK publication 
 contact:
   sole_length_m: 0.25         # Atlas sole, forward
   sole_width_m: 0.15
-  samples_along: 11           # support is measured on this grid of vertical rays
-  samples_across: 7
+  samples_along: 26           # support is measured on this grid of vertical rays, about 1 cm apart
+  samples_across: 16
   foot_height_m: 0.08         # foot box swept along the swing path
   swing_clearance_m: 0.01
   swing_shrink_m: 0.005

@@ -12,8 +12,11 @@ namespace foothold::atlas_sim {
 struct ContactOptions {
   double sole_length_m = 0.25;      // along the sole's x (forward)
   double sole_width_m = 0.15;       // along the sole's y
-  int samples_along = 11;           // sole sample grid used for support (>= 2 each way)
-  int samples_across = 7;
+  // Sole sample grid used for support (>= 2 each way), about 1 cm apart: a sample column that
+  // falls into a 1 cm crack at the sole's edge then costs 6 % of the support, not the 14 %
+  // of a 7-column grid, which failed soles overhanging a coplanar block's edge by 1 cm.
+  int samples_along = 26;
+  int samples_across = 16;
   double foot_height_m = 0.08;      // height of the foot box swept along the swing path
   double swing_clearance_m = 0.01;  // the swept box starts this far above the sole, so a foot
                                     // resting on a face does not "collide" with it
