@@ -31,7 +31,7 @@ segmentation:
     ransac_iterations: 12
     inlier_m: 0.01
     early_exit_fraction: 0.9
-    min_neighbors: 5
+    min_neighbors: 3
   filter:
     enabled: true
     max_angle_deg: 25.0        # thesis: 25 deg from horizontal

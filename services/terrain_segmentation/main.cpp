@@ -9,6 +9,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <malloc.h>
+
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -90,6 +92,11 @@ int run_one_shot(const foothold::Args& args, const ts::SegmentationOptions& opti
 
 int main(int argc, char** argv) {
   foothold::log::set_program_name("terrain-segmentation");
+  // Buffers of a segmentation (megabytes each) come from the heap and stay there when freed,
+  // not from fresh mappings: the later stages and the next cloud reuse pages already
+  // faulted in (a tenth of the one-shot's wall time on terrain_med.pcd).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   // Segmentation spreads its own work over options.threads; OpenCV's pool inside each worker
   // would only oversubscribe the cores.
   cv::setNumThreads(1);

@@ -503,11 +503,12 @@ TEST(SimulatedSweep, DISABLED_DrcPeakWithTheWalkingOverlay) {
   EXPECT_LE(f.corridor_piece_overshoot_m, 0.015);
 }
 
-// The figures over whole sweeps: not met yet (see the README: regions that leak
-// across creases, convex pieces of sparse far faces, small far blocks split; on the DRC
-// course from its start the one far pallet pair sits at IoU 0.79 to 0.81). Run with
-// --gtest_also_run_disabled_tests for the figures.
-TEST(SimulatedSweep, DISABLED_WholeDrcCourseFromTheStart) { expect_quality(evaluate_sweep("drc_finals_like.yaml", 0.0, 0.0, 0.0)); }
+// The figures over whole sweeps (recall and precision >= 95 %). Met on the DRC
+// course from its start (4 of 4 surfaces, the far pallet pair at IoU 0.84, 4 of 4 regions);
+// not yet from the pallets (far pallets 5.7 and 6.9 m out at IoU 0.66 to 0.69) nor on the
+// lab course (small far blocks at IoU 0.77 to 0.79, regions on two surfaces): see the
+// README. Run with --gtest_also_run_disabled_tests for their figures.
+TEST(SimulatedSweep, WholeDrcCourseFromTheStart) { expect_quality(evaluate_sweep("drc_finals_like.yaml", 0.0, 0.0, 0.0)); }
 TEST(SimulatedSweep, DISABLED_WholeDrcCourseOnThePallets) { expect_quality(evaluate_sweep("drc_finals_like.yaml", 2.6, 0.0, 0.0)); }
 TEST(SimulatedSweep, DISABLED_WholeThesisLabCourseFromTheStart) {
   expect_quality(evaluate_sweep("thesis_lab_course.yaml", 0.0, 0.0, 0.0));

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
+#include <new>
 #include <utility>
+
+#include <sys/mman.h>
 
 #include "foothold/terrain_segmentation/cell_hash.hpp"
 #include "foothold/terrain_segmentation/parallel.hpp"
@@ -13,7 +17,26 @@ namespace {
 // candidates per wanted neighbour fill the list where the ball holds enough points.
 constexpr uint32_t kCandidatesPerNeighbor = 4;
 constexpr int kRings = 8;
+
+// The lists are the largest buffer of a segmentation (100 bytes a point) and written once:
+// in 2 MiB pages where the kernel offers them (transparent huge pages on request), a
+// fresh process takes a few page faults for them instead of one per 4 KiB (a quarter of
+// the one-shot's faults on terrain_med.pcd).
+uint32_t* allocate_lists(std::size_t entries) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  const std::size_t bytes = std::max<std::size_t>(1, entries * sizeof(uint32_t));
+  const bool huge = bytes >= kHugePage;
+  void* memory = huge ? std::aligned_alloc(kHugePage, (bytes + kHugePage - 1) / kHugePage * kHugePage)
+                      : std::malloc(bytes);
+  if (!memory) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  if (huge) madvise(memory, bytes, MADV_HUGEPAGE);  // advice only: without huge pages, plain pages
+#endif
+  return static_cast<uint32_t*>(memory);
+}
 }  // namespace
+
+void Neighborhoods::Free::operator()(uint32_t* p) const { std::free(p); }
 
 Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
                                   const SegmentationOptions::Neighborhood& options, int threads) {
@@ -65,7 +88,7 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
   Neighborhoods result;
   result.stride = k;
   // Not value-initialized: only the first count[i] entries of a list are written and read.
-  result.index.reset(new uint32_t[n * static_cast<std::size_t>(k)]);
+  result.index.reset(allocate_lists(n * static_cast<std::size_t>(k)));
   result.count.resize(n);
 
   const int workers = std::max(1, threads);

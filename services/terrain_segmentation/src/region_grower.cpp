@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <thread>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
 
+#include "foothold/terrain_segmentation/parallel.hpp"
 #include "foothold/terrain_segmentation/planar_region.hpp"
 
 namespace foothold::terrain_segmentation {
@@ -61,29 +63,84 @@ std::vector<uint32_t> seeds_by_residual(const std::vector<float>& residual_m, co
   return order;
 }
 
-// Adjacent regions: each point adds each other label among its neighbours once (a border
-// point sees one or two), then each region's short list is deduplicated: one sort of all
-// links took a fifth of a 150k-point segmentation.
-std::vector<std::vector<int>> adjacent_regions(const std::vector<int>& labels, const Neighborhoods& neighbors,
-                                               std::size_t num_regions) {
-  std::vector<std::vector<int>> adjacent(num_regions);
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    const int a = labels[i];
-    if (a < 0) continue;
-    const uint32_t* ids = neighbors.of(i);
-    int seen[4] = {a, a, a, a};
-    for (int j = 0; j < neighbors.size_of(i); ++j) {
-      const int b = labels[ids[j]];
-      if (b < 0 || b == seen[0] || b == seen[1] || b == seen[2] || b == seen[3]) continue;
-      seen[j & 3] = b;
-      adjacent[static_cast<std::size_t>(a)].push_back(b);
+// The regions adjacent to region r (labels of its points' neighbours, other than r), sorted,
+// each once: stamp[b] == r marks b as listed.
+void list_adjacent(const std::vector<uint32_t>& members, int r, const std::vector<int>& labels,
+                   const Neighborhoods& neighbors, std::vector<int>* stamp, std::vector<int>* adjacent) {
+  adjacent->clear();
+  const int* label = labels.data();
+  int* listed = stamp->data();
+  for (const uint32_t m : members) {
+    const uint32_t* ids = neighbors.of(m);
+    const int count = neighbors.size_of(m);
+    for (int j = 0; j < count; ++j) {
+      const int b = label[ids[j]];
+      if (b < 0 || b == r || listed[b] == r) continue;
+      listed[b] = r;
+      adjacent->push_back(b);
     }
   }
-  for (std::vector<int>& list : adjacent) {
-    std::sort(list.begin(), list.end());
-    list.erase(std::unique(list.begin(), list.end()), list.end());
+  std::sort(adjacent->begin(), adjacent->end());
+}
+
+// For the large regions (large_id[r] >= 0, numbered 0, 1, ... in region order):
+// adjacent[r], the large regions their points' neighbours belong to, sorted, and
+// boundary[r], their points with a neighbour in any other region, in index order. One pass
+// over the points in index order, one contiguous range per thread, merged in order: the
+// neighbour lists are read as a stream (in a region's own order each one was a cache
+// miss). Links are bits of a large x large bit matrix.
+void link_large_regions(const std::vector<int>& labels, const Neighborhoods& neighbors,
+                        const std::vector<int>& large_id, std::size_t num_large, int threads,
+                        std::vector<std::vector<int>>* adjacent, std::vector<std::vector<uint32_t>>* boundary) {
+  const std::size_t n = labels.size();
+  adjacent->assign(large_id.size(), {});
+  boundary->assign(large_id.size(), {});
+  if (num_large == 0) return;
+  const std::size_t words = (num_large + 63) / 64;
+  const int workers = std::max(1, std::min<int>(threads, static_cast<int>(n / 4096) + 1));
+  std::vector<std::vector<uint64_t>> bits(static_cast<std::size_t>(workers),
+                                          std::vector<uint64_t>(num_large * words, 0));
+  std::vector<std::vector<std::vector<uint32_t>>> found(static_cast<std::size_t>(workers),
+                                                        std::vector<std::vector<uint32_t>>(num_large));
+  const int* label = labels.data();
+  parallel_for(static_cast<std::size_t>(workers), workers, 1, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t w = begin; w < end; ++w) {
+      uint64_t* matrix = bits[w].data();
+      for (std::size_t i = n * w / workers; i < n * (w + 1) / workers; ++i) {
+        if (label[i] < 0) continue;
+        const int a = large_id[static_cast<std::size_t>(label[i])];
+        if (a < 0) continue;
+        uint64_t* row = matrix + static_cast<std::size_t>(a) * words;
+        const uint32_t* ids = neighbors.of(i);
+        bool on_boundary = false;
+        for (int j = 0; j < neighbors.size_of(i); ++j) {
+          const int other = label[ids[j]];
+          if (other < 0 || other == label[i]) continue;
+          on_boundary = true;
+          const int b = large_id[static_cast<std::size_t>(other)];
+          if (b >= 0) row[b >> 6] |= uint64_t{1} << (b & 63);
+        }
+        if (on_boundary) found[w][static_cast<std::size_t>(a)].push_back(static_cast<uint32_t>(i));
+      }
+    }
+  });
+  std::vector<int> region_of(num_large);
+  for (std::size_t r = 0; r < large_id.size(); ++r) {
+    if (large_id[r] >= 0) region_of[static_cast<std::size_t>(large_id[r])] = static_cast<int>(r);
   }
-  return adjacent;
+  for (std::size_t a = 0; a < num_large; ++a) {
+    const std::size_t r = static_cast<std::size_t>(region_of[a]);
+    for (std::size_t k = 0; k < words; ++k) {
+      uint64_t word = 0;
+      for (const std::vector<uint64_t>& matrix : bits) word |= matrix[a * words + k];
+      for (; word; word &= word - 1) {
+        (*adjacent)[r].push_back(region_of[k * 64 + static_cast<std::size_t>(__builtin_ctzll(word))]);
+      }
+    }
+    for (const std::vector<std::vector<uint32_t>>& part : found) {
+      (*boundary)[r].insert((*boundary)[r].end(), part[a].begin(), part[a].end());
+    }
+  }
 }
 
 // Point i's neighbourhood centroid: the point and its neighbours, all of them or (eligible
@@ -205,6 +262,31 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   const float min_cos = static_cast<float>(std::cos(options_.max_angle_deg * 3.14159265358979323846 / 180.0));
   const Eigen::Vector3f up = Eigen::Vector3f::UnitZ();
 
+  // The neighbourhood centroids the later passes test, computed beside the growing (which
+  // is serial) on the other threads: of all neighbours for the fragments' test, of the
+  // eligible ones for the release (beside a block edge the others are its side, below
+  // the edge, and every edge point would seem to leave the plane).
+  const bool absorb_test = options_.absorb_fragments && options_.fragment_centroid_distance_m > 0;
+  const bool release = options_.release_centroid_distance_m > 0;
+  std::vector<Eigen::Vector3f> centroid_all(absorb_test ? n : 0), centroid_eligible(release ? n : 0);
+  const auto compute_centroids = [&](int workers) {
+    parallel_for(n, workers, 4096, [&](std::size_t begin, std::size_t end, int) {
+      for (std::size_t i = begin; i < end; ++i) {
+        if (!eligible[i]) continue;
+        if (absorb_test) centroid_all[i] = neighborhood_centroid(points, nullptr, neighbors, i);
+        if (release) centroid_eligible[i] = neighborhood_centroid(points, &eligible, neighbors, i);
+      }
+    });
+  };
+  std::thread beside;
+  if (threads_ > 1) beside = std::thread(compute_centroids, threads_ - 1);
+  struct JoinOnExit {  // also when growing throws
+    std::thread& thread;
+    ~JoinOnExit() {
+      if (thread.joinable()) thread.join();
+    }
+  } join_on_exit{beside};
+
   std::vector<GrownRegion> regions;
   std::vector<uint32_t> members;  // also the breadth-first queue
   members.reserve(n);
@@ -252,13 +334,16 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     for (uint32_t m : members) (*labels)[m] = label;
     regions.push_back(std::move(region));
   }
+  if (beside.joinable()) {
+    beside.join();
+  } else {
+    compute_centroids(1);
+  }
   if (options_.absorb_fragments) {
-    absorb_fragments(points, neighbors, &regions, labels);
+    absorb_fragments(points, neighbors, centroid_all, &regions, labels);
   }
   if (options_.split_creases) split_creases(points, neighbors, &regions, labels);
-  if (options_.release_centroid_distance_m > 0) {
-    release_off_plane(points, eligible, neighbors, &regions, labels);
-  }
+  if (release) release_off_plane(points, neighbors, centroid_eligible, &regions, labels);
 
   // Small regions go now, after the fragments of a surface have joined it.
   std::vector<GrownRegion> kept;
@@ -275,10 +360,16 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
 }
 
 void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
-                                    std::vector<GrownRegion>* regions, std::vector<int>* labels) const {
+                                    const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                                    std::vector<int>* labels) const {
   const std::size_t num_regions = regions->size();
   if (num_regions < 2) return;
-  const std::vector<std::vector<int>> adjacent = adjacent_regions(*labels, neighbors, num_regions);
+  // Adjacency is listed only for the regions that take part, when they do: each large one
+  // and each fragment once absorbed (a 150k-point sweep has ten thousand fragments and a
+  // hundred thousand links among them). From the current labels: a fragment absorbed
+  // earlier shows as the region that took it, which is skipped as the fragment would be.
+  std::vector<int> stamp(num_regions, -1);
+  std::vector<int> adjacent;
 
   // Largest first, each region takes in the adjacent fragments that lie on its plane, then
   // the fragments adjacent to those, and so on.
@@ -290,18 +381,22 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
   const float max_distance = static_cast<float>(options_.max_plane_distance_m);
   const bool centroid_test = options_.fragment_centroid_distance_m > 0;
   const float max_centroid_distance = static_cast<float>(options_.fragment_centroid_distance_m);
-  std::vector<Eigen::Vector3f> centroid(centroid_test ? points.size() : 0);
-  std::vector<uint8_t> has_centroid(centroid.size(), 0);
   std::vector<int> owner(num_regions, -1);
+  // A fragment that failed against a plane fails again until the plane changes (a version
+  // per absorption): it is often queued again through each fragment beside it.
+  std::vector<int> failed_at(num_regions, -1);
+  int version = 0;
   std::vector<int> queue;
   for (int big : order) {
     if (owner[big] >= 0) continue;
     if (static_cast<int>((*regions)[big].points.size()) < options_.min_points) break;  // the rest are fragments
     owner[big] = big;
+    ++version;
     GrownRegion& into = (*regions)[big];
     IncrementalPlaneEstimator estimator;
     for (uint32_t m : into.points) estimator.add(points[m]);
-    queue.assign(adjacent[big].begin(), adjacent[big].end());
+    list_adjacent(into.points, big, *labels, neighbors, &stamp, &adjacent);
+    queue.assign(adjacent.begin(), adjacent.end());
     while (!queue.empty()) {
       const int small = queue.back();
       queue.pop_back();
@@ -309,7 +404,10 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
       // Only fragments, under an eighth of the region's size: two faces that growing kept
       // apart stay apart (coplanar block tops with a lower one between them are adjacent
       // through the fragments at its edges).
-      if (owner[small] >= 0 || kFragmentShare * from.points.size() > into.points.size()) continue;
+      if (owner[small] >= 0 || failed_at[small] == version ||
+          kFragmentShare * from.points.size() > into.points.size()) {
+        continue;
+      }
       // Algorithm 2's distance test, for a whole fragment: its points within eps_d of this
       // plane (all but a tenth, for the noise). Not its own plane: a fragment is often a strip
       // along one scan line, whose plane the noise tilts at will (10 to 16 degrees on the
@@ -318,27 +416,24 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
       for (uint32_t m : from.points) {
         near += std::abs(into.plane.distance(points[m])) < max_distance;
         // All neighbours: a strip of fragments over a crease or down an edge shows in them.
-        // A fragment is often tried by several regions: each centroid is computed once.
-        if (centroid_test) {
-          if (!has_centroid[m]) {
-            centroid[m] = neighborhood_centroid(points, nullptr, neighbors, m);
-            has_centroid[m] = 1;
-          }
-          centred += std::abs(into.plane.distance(centroid[m])) < max_centroid_distance;
-        }
+        if (centroid_test) centred += std::abs(into.plane.distance(centroid[m])) < max_centroid_distance;
       }
-      if (10 * near < 9 * from.points.size()) continue;
       // And the surface around them on the plane too: a strip just over a crease passes the
       // distances, not the centroids.
-      if (centroid_test && 10 * centred < 8 * from.points.size()) continue;
+      if (10 * near < 9 * from.points.size() || (centroid_test && 10 * centred < 8 * from.points.size())) {
+        failed_at[small] = version;
+        continue;
+      }
       owner[small] = big;
+      ++version;
+      list_adjacent(from.points, small, *labels, neighbors, &stamp, &adjacent);
       for (uint32_t m : from.points) {
         estimator.add(points[m]);
         (*labels)[m] = big;
       }
       into.points.insert(into.points.end(), from.points.begin(), from.points.end());
       from.points.clear();
-      queue.insert(queue.end(), adjacent[small].begin(), adjacent[small].end());
+      queue.insert(queue.end(), adjacent.begin(), adjacent.end());
       Plane refined;
       float rms = 0;
       if (estimator.fit(Eigen::Vector3f::UnitZ(), &refined, &rms)) {
@@ -361,31 +456,19 @@ void RegionGrower::split_creases(const std::vector<Eigen::Vector3f>& points, con
   // Every pair of adjacent regions at least min_crease_angle_deg apart; planes are refitted
   // only after all cuts.
   std::vector<uint8_t> changed(num_regions, 0);
-  // One pass: each region's boundary points (a neighbour in another region) and, from them,
-  // its adjacent regions.
-  std::vector<std::vector<uint32_t>> boundary(num_regions);
-  std::vector<std::vector<int>> adjacent(num_regions);
-  for (std::size_t i = 0; i < labels->size(); ++i) {
-    const int r = (*labels)[i];
-    if (r < 0 || !big(r)) continue;
-    const uint32_t* ids = neighbors.of(i);
-    bool on_boundary = false;
-    for (int j = 0; j < neighbors.size_of(i); ++j) {
-      const int other = (*labels)[ids[j]];
-      if (other < 0 || other == r) continue;
-      on_boundary = true;
-      std::vector<int>& list = adjacent[static_cast<std::size_t>(r)];
-      if (list.empty() || list.back() != other) list.push_back(other);
-    }
-    if (on_boundary) boundary[static_cast<std::size_t>(r)].push_back(static_cast<uint32_t>(i));
+  // Each large region's adjacent large regions and boundary points (a neighbour in another
+  // region, in index order).
+  std::vector<int> large_id(num_regions, -1);
+  std::size_t num_large = 0;
+  for (std::size_t r = 0; r < num_regions; ++r) {
+    if (big(static_cast<int>(r))) large_id[r] = static_cast<int>(num_large++);
   }
-  for (std::vector<int>& list : adjacent) {
-    std::sort(list.begin(), list.end());
-    list.erase(std::unique(list.begin(), list.end()), list.end());
-  }
+  std::vector<std::vector<int>> adjacent;
+  std::vector<std::vector<uint32_t>> boundary;
+  link_large_regions(*labels, neighbors, large_id, num_large, threads_, &adjacent, &boundary);
   for (std::size_t a = 0; a < num_regions; ++a) {
     for (const int b : adjacent[a]) {
-      if (static_cast<std::size_t>(b) <= a || !big(static_cast<int>(a)) || !big(b)) continue;
+      if (static_cast<std::size_t>(b) <= a) continue;
       if ((*regions)[a].plane.normal.dot((*regions)[static_cast<std::size_t>(b)].plane.normal) > max_cos) continue;
       cut_along_crease(points, neighbors, boundary, a, static_cast<std::size_t>(b), max_distance, regions, labels, &changed);
     }
@@ -410,39 +493,47 @@ void RegionGrower::split_creases(const std::vector<Eigen::Vector3f>& points, con
   }
 }
 
-void RegionGrower::release_off_plane(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& eligible,
-                                     const Neighborhoods& neighbors,
-                                     std::vector<GrownRegion>* regions, std::vector<int>* labels) const {
+void RegionGrower::release_off_plane(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                                     const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                                     std::vector<int>* labels) const {
   const float min_release = static_cast<float>(options_.release_centroid_distance_m);
-  std::vector<uint32_t> released;
-  for (std::size_t r = 0; r < regions->size(); ++r) {
-    GrownRegion& region = (*regions)[r];
-    if (static_cast<int>(region.points.size()) < options_.min_points) continue;
-    released.clear();
-    // The centroid of n + 1 points carries 1 / sqrt(n + 1) of their noise: three of those
-    // are noise (sparse far neighbourhoods), beyond is a surface that leaves the plane.
-    std::size_t kept = 0;
-    for (const uint32_t m : region.points) {
-      const float noise = 3.0f * region.rms_m / std::sqrt(static_cast<float>(neighbors.size_of(m) + 1));
-      // Eligible neighbours only: beside a block edge the others are its side, below the
-      // edge, and every edge point would seem to leave the plane.
-      const Eigen::Vector3f centroid = neighborhood_centroid(points, &eligible, neighbors, m);
-      if (std::abs(region.plane.distance(centroid)) > std::max(min_release, noise)) {
-        released.push_back(m);
-      } else {
-        region.points[kept++] = m;
+  const auto big = [&](int r) {
+    return r >= 0 && static_cast<int>((*regions)[static_cast<std::size_t>(r)].points.size()) >= options_.min_points;
+  };
+  std::vector<uint8_t> leaves(labels->size(), 0);
+  const int* label = labels->data();
+  parallel_for(labels->size(), threads_, 4096, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (!big(label[i])) continue;
+      const GrownRegion& region = (*regions)[static_cast<std::size_t>(label[i])];
+      // The centroid of n + 1 points carries 1 / sqrt(n + 1) of their noise: three of those
+      // are noise (sparse far neighbourhoods), beyond is a surface that leaves the plane.
+      const float noise = 3.0f * region.rms_m / std::sqrt(static_cast<float>(neighbors.size_of(i) + 1));
+      leaves[i] = std::abs(region.plane.distance(centroid[i])) > std::max(min_release, noise);
+    }
+  });
+  parallel_for(regions->size(), threads_, 1, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t r = begin; r < end; ++r) {
+      GrownRegion& region = (*regions)[r];
+      if (!big(static_cast<int>(r))) continue;
+      std::size_t kept = 0;
+      for (const uint32_t m : region.points) {
+        if (leaves[m]) {
+          (*labels)[m] = kLabelNone;
+        } else {
+          region.points[kept++] = m;
+        }
+      }
+      if (kept == region.points.size()) continue;
+      region.points.resize(kept);
+      Plane refined;
+      float rms = 0;
+      if (kept >= 3 && fit_plane(points, &region.points, Eigen::Vector3f::UnitZ(), &refined, &rms)) {
+        region.plane = refined;
+        region.rms_m = rms;
       }
     }
-    if (released.empty()) continue;
-    for (const uint32_t m : released) (*labels)[m] = kLabelNone;
-    region.points.resize(kept);
-    Plane refined;
-    float rms = 0;
-    if (kept >= 3 && fit_plane(points, &region.points, Eigen::Vector3f::UnitZ(), &refined, &rms)) {
-      region.plane = refined;
-      region.rms_m = rms;
-    }
-  }
+  });
 }
 
 }  // namespace foothold::terrain_segmentation

@@ -172,7 +172,7 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   // 5. Planar region growing (Algorithm 2).
   std::vector<int> labels;
   const std::vector<GrownRegion> grown =
-      RegionGrower(options.grow).grow(working, normals, residual_m, eligible, neighbors, &labels);
+      RegionGrower(options.grow, threads).grow(working, normals, residual_m, eligible, neighbors, &labels);
   result.timing_ms.grow = clock.lap_ms();
 
   // 6. Polygons, one region per task; with a viewpoint, each region's points go onto its

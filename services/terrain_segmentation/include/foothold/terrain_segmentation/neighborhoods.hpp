@@ -14,8 +14,11 @@ namespace foothold::terrain_segmentation {
 /// For each point, up to `stride` other points within the radius, nearest first (to within
 /// one of 8 rings of equal area).
 struct Neighborhoods {
+  struct Free {
+    void operator()(uint32_t* p) const;
+  };
   int stride = 0;
-  std::unique_ptr<uint32_t[]> index;  // point i's neighbours: index[i * stride + 0 .. count[i])
+  std::unique_ptr<uint32_t[], Free> index;  // point i's neighbours: index[i * stride + 0 .. count[i])
   std::vector<uint16_t> count;
 
   const uint32_t* of(std::size_t i) const { return index.get() + i * static_cast<std::size_t>(stride); }

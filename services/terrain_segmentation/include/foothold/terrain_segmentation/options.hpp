@@ -65,7 +65,13 @@ struct SegmentationOptions {
     double inlier_m = 0.01;
     /// Stop early once a plane explains this fraction of the neighbourhood (flat interior).
     double early_exit_fraction = 0.9;
-    int min_neighbors = 5;    // fewer: the point gets no normal and is filtered out
+    /// Fewer neighbours: the point gets no normal and is filtered out. Three is what the
+    /// RANSAC needs (the point and two neighbours propose a plane, a third votes). Block tops
+    /// 3 to 7 m out are sampled in scan lines 4 to 8 cm apart, where many returns have 3 or 4
+    /// neighbours within 5 cm: at 5 (the value before) a quarter to half of such a face was
+    /// dropped here, its far rows first (IoU 0.48 to 0.79 on the simulated DRC pallets).
+    /// Their noisier normals cost nothing: growing still needs them within eps_a of the plane.
+    int min_neighbors = 3;
   } normals;
 
   /// Step 4: keep points whose normal is within max_angle_deg of up.

@@ -20,7 +20,10 @@ struct GrownRegion {
 
 class RegionGrower {
  public:
-  explicit RegionGrower(const SegmentationOptions::Grow& options) : options_(options) {}
+  /// threads: workers for the passes that are per point or per region (results do not
+  /// depend on it).
+  explicit RegionGrower(const SegmentationOptions::Grow& options, int threads = 1)
+      : options_(options), threads_(threads) {}
 
   /// Seeds at the flattest unlabelled point (lowest residual), then visits the neighbours of
   /// each accepted point, nearest first, accepting a neighbour when it is within
@@ -43,13 +46,15 @@ class RegionGrower {
 
  private:
   void absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
-                        std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
+                        const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                        std::vector<int>* labels) const;
   void split_creases(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
                      std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
-  void release_off_plane(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& eligible,
-                         const Neighborhoods& neighbors,
-                         std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
+  void release_off_plane(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                         const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                         std::vector<int>* labels) const;
   SegmentationOptions::Grow options_;
+  int threads_;
 };
 
 }  // namespace foothold::terrain_segmentation
