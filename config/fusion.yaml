@@ -19,6 +19,17 @@ fusion:
   raycast_stride_px: 2             # one ray per 2 x 2 pixels, the rest interpolated
   raycast_coarse_first: true       # first 4 x 4; the 2 x 2 rays only where those disagree
   threads: 2
+  align:                           # frame-to-model check before each integration (TsdfFusion::align)
+    enabled: true
+    apply_correction: false        # false: the fitted correction only judges the frame; true: integrate with it
+    stride_px: 12                  # one sample pixel in 12 x 12
+    iterations: 5                  # Gauss-Newton steps on the fused distance field
+    min_points: 150                # fewer samples on fused surface: a new view, integrated as given
+    max_correction_m: 0.025        # a frame needing more than this ...
+    max_correction_deg: 2.0        # ... or this is not integrated (one log line)
+    max_free_space_fraction: 0.05  # nor one with more samples than this in space seen empty
+    outlier_bands: 0.9             # "in empty space": this many truncation bands in front of the surface
+    reset_after_frames: 150        # this many rejected in a row restart the volume
 
 reset_jump_m: 0.5                  # camera jumps larger than this restart the volume
 

@@ -6,6 +6,7 @@ add_library(foothold_fusion
   src/worker_pool.cpp
   src/tsdf_volume.cpp
   src/tsdf_fusion.cpp
+  src/tsdf_align.cpp
   src/stereo_fusion.cpp
   src/frames_io.cpp
   src/options_config.cpp)

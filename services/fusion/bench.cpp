@@ -103,7 +103,8 @@ double process_cpu_ms() {
 
 struct Run {
   double cpu_ms = 0.0;  // CPU time of all threads per frame: unaffected by other processes
-  double integrate_ms = 0.0, raycast_ms = 0.0, max_total_ms = 0.0, blocks = 0.0;
+  double align_ms = 0.0, integrate_ms = 0.0, raycast_ms = 0.0, max_total_ms = 0.0, blocks = 0.0;
+  int dropped = 0;  // frames the alignment judged inconsistent with the volume
   std::vector<double> frame_integrate_ms, frame_raycast_ms, frame_cpu_ms;
   int frames = 0;
   double extract_ms = 0.0;  // the whole volume's surface cloud (STEREO_FUSED_CLOUD), once
@@ -118,18 +119,23 @@ Run run(const Walk& walk, const ff::FusionOptions& options) {
   for (std::size_t k = 0; k < walk.X_WC.size(); ++k) {
     const double cpu_before = process_cpu_ms();
     const ff::FrameOutcome outcome = fusion.process_disparity(walk.disparity16[k], walk.X_WC[k], "frame " + std::to_string(k));
-    if (!outcome.fused) continue;
+    if (!outcome.fused) {
+      ++result.dropped;
+      continue;
+    }
     result.frame_cpu_ms.push_back(process_cpu_ms() - cpu_before);
     result.cpu_ms += result.frame_cpu_ms.back();
     ++result.frames;
+    result.align_ms += outcome.align.ms;
     result.integrate_ms += outcome.integrate.ms;
     result.raycast_ms += outcome.raycast.ms;
-    result.frame_integrate_ms.push_back(outcome.integrate.ms);
+    result.frame_integrate_ms.push_back(outcome.align.ms + outcome.integrate.ms);
     result.frame_raycast_ms.push_back(outcome.raycast.ms);
     result.blocks += outcome.integrate.blocks_integrated;
-    result.max_total_ms = std::max(result.max_total_ms, outcome.integrate.ms + outcome.raycast.ms);
+    result.max_total_ms = std::max(result.max_total_ms, outcome.align.ms + outcome.integrate.ms + outcome.raycast.ms);
   }
   if (result.frames > 0) {
+    result.align_ms /= result.frames;
     result.integrate_ms /= result.frames;
     result.raycast_ms /= result.frames;
     result.blocks /= result.frames;
@@ -155,7 +161,7 @@ void compare_open3d(const Walk& walk, const ff::FusionOptions& options, const Ru
   const double truncation_m = 0.08;
   const ff::Open3dRun o3d = ff::run_open3d_scalable_tsdf(depth, walk.X_WC, walk.camera, options.voxel_size_m, truncation_m);
   std::printf("open3d ScalableTSDFVolume (0.16, %.3f m voxels, truncation %.3f m, 16^3 units, OpenMP) on the same "
-              "depth frames and poses.\nPer frame, ms: ours = integrate + raycast, open3d = integrate only (it has no "
+              "depth frames and poses.\nPer frame, ms: ours = align + integrate + raycast, open3d = integrate only (it has no "
               "raycast); wall clock, and CPU time of all threads\n",
               options.voxel_size_m, truncation_m);
   std::printf("%6s %10s %10s %12s %12s %12s %12s\n", "frame", "ours_wall", "ours_cpu", "open3d_wall", "open3d_cpu",
@@ -254,16 +260,18 @@ int main(int argc, char** argv) {
                 walk.description.c_str());
     std::printf("voxel %.3f m, volume %.2f x %.2f x %.2f m, truncation %.3f-%.3f m, %d threads\n", options.voxel_size_m,
                 extent.x(), extent.y(), extent.z(), options.truncation_min_m, options.truncation_max_m, options.threads);
-    std::printf("wall-clock ms per frame (integrate, raycast, their sum, worst frame); cpu_ms: CPU time of all threads\n");
-    std::printf("%-18s %12s %12s %12s %12s %10s %14s\n", "raycast_stride_px", "integrate_ms", "raycast_ms", "total_ms",
-                "max_total_ms", "cpu_ms", "blocks/frame");
+    std::printf("wall-clock ms per frame (frame-to-model alignment, integrate, raycast, their sum, worst frame); cpu_ms: "
+                "CPU time of all threads\n");
+    std::printf("%-18s %10s %12s %12s %12s %12s %10s %14s %8s\n", "raycast_stride_px", "align_ms", "integrate_ms",
+                "raycast_ms", "total_ms", "max_total_ms", "cpu_ms", "blocks/frame", "dropped");
     Run first;
     for (const int stride : {options.raycast_stride_px, 1}) {
       ff::FusionOptions o = options;
       o.raycast_stride_px = stride;
       const Run r = run(walk, o);
-      std::printf("%-18d %12.2f %12.2f %12.2f %12.2f %10.2f %14.0f\n", stride, r.integrate_ms, r.raycast_ms,
-                  r.integrate_ms + r.raycast_ms, r.max_total_ms, r.cpu_ms, r.blocks);
+      std::printf("%-18d %10.2f %12.2f %12.2f %12.2f %12.2f %10.2f %14.0f %8d\n", stride, r.align_ms, r.integrate_ms,
+                  r.raycast_ms, r.align_ms + r.integrate_ms + r.raycast_ms, r.max_total_ms, r.cpu_ms, r.blocks,
+                  r.dropped);
       if (stride == options.raycast_stride_px) first = r;
       if (options.raycast_stride_px == 1) break;
     }

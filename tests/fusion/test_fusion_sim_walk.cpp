@@ -4,8 +4,10 @@
 // depth on the last view.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <foothold/common/config.hpp>
 #include <foothold/common/terrain_course.hpp>
@@ -24,7 +26,22 @@ namespace {
 struct WalkResult {
   ff::FusionQuality quality;
   int frames = 0;
+  // The whole-volume cloud (STEREO_FUSED_CLOUD) against the course's boxes; "near": within
+  // 2.5 m of the last camera (the next footholds; beyond, one frame's noise is 4-8 cm).
+  int cloud_points = 0, near_points = 0;
+  double cloud_within_2cm = 0.0, near_within_2cm = 0.0;  // fractions within 2 cm of the course's surface
+  double deepest_inside_m = 0.0, near_deepest_inside_m = 0.0;  // inside a box or the ground
 };
+
+// Signed distance to the course's solid (boxes and the ground half-space), metres, > 0 outside.
+double course_sdf(const foothold::terrain::World& world, const Eigen::Vector3d& p_W) {
+  double sdf = p_W.z() - world.course().ground_z;
+  for (const foothold::terrain::Box& box : world.course().boxes) {
+    const Eigen::Vector3d q = (box.X_WB.inverse() * p_W).cwiseAbs() - 0.5 * box.size;
+    sdf = std::min(sdf, q.cwiseMax(0.0).norm() + std::min(0.0, q.maxCoeff()));
+  }
+  return sdf;
+}
 
 // Like `multisense-sim --stereo-walk X,0,0 --frames N` (5 cm per frame along +x), then
 // stereo-filter, then fusion.
@@ -58,6 +75,22 @@ WalkResult fuse_walk(const std::string& course, double start_x_m, int frames, ui
   ff::disparity_to_depth(filtered, camera, options.min_depth_m, options.max_depth_m, &raw);
   ff::depth_mm_to_m(frame.depth_mm, 1e-3, 1e3, &truth);
   const ff::TsdfVolume& volume = fusion.fusion().volume();
+  std::vector<Eigen::Vector3f> cloud_W;
+  fusion.fusion().extract_surface_W(&cloud_W);
+  int within = 0, near_within = 0;
+  for (const Eigen::Vector3f& p : cloud_W) {
+    const double sdf = course_sdf(world, p.cast<double>());
+    const bool near = (p.cast<double>() - X_WC.translation()).norm() <= 2.5;
+    ++result.cloud_points;
+    within += std::abs(sdf) <= 0.02;
+    result.deepest_inside_m = std::max(result.deepest_inside_m, -sdf);
+    if (!near) continue;
+    ++result.near_points;
+    near_within += std::abs(sdf) <= 0.02;
+    result.near_deepest_inside_m = std::max(result.near_deepest_inside_m, -sdf);
+  }
+  result.cloud_within_2cm = static_cast<double>(within) / std::max(1, result.cloud_points);
+  result.near_within_2cm = static_cast<double>(near_within) / std::max(1, result.near_points);
   result.quality = ff::compare_with_truth(raw, fusion.fused_depth_m(), truth, camera, X_WC, volume.min_corner_W(),
                                           volume.max_corner_W(), 0.08, options.max_depth_m);
   return result;
@@ -77,6 +110,18 @@ void expect_issue_figures(const WalkResult& walk) {
   ASSERT_GT(q.fused_edges.edge_pixels, 1000);
   EXPECT_LE(q.fused_edges.mean_width_m, q.raw_edges.mean_width_m);
   EXPECT_LT(q.fused_edges.mean_width_m, 0.02);
+  // The cloud the stack segments, block edges and risers included: near the robot within a
+  // voxel of the boxes (the rest lies in front of them, not inside) and never more than
+  // 2.5 cm inside one; everywhere, inside by no more than the far stereo noise.
+  ASSERT_GT(walk.near_points, 5000);
+  EXPECT_GE(walk.near_within_2cm, 0.975);
+  EXPECT_LE(walk.near_deepest_inside_m, 0.025);
+  EXPECT_GE(walk.cloud_within_2cm, 0.97);
+  EXPECT_LE(walk.deepest_inside_m, 0.06);
+  std::printf("cloud: %d points, %.2f %% within 2 cm of the course, deepest %.3f m inside; within 2.5 m: %d points, "
+              "%.2f %%, deepest %.3f m\n",
+              walk.cloud_points, 100.0 * walk.cloud_within_2cm, walk.deepest_inside_m, walk.near_points,
+              100.0 * walk.near_within_2cm, walk.near_deepest_inside_m);
   ::testing::Test::RecordProperty("raw_rms_m", std::to_string(q.raw_surface.rms_m));
   ::testing::Test::RecordProperty("fused_rms_m", std::to_string(q.fused_surface.rms_m));
   ::testing::Test::RecordProperty("raw_edge_width_m", std::to_string(q.raw_edges.mean_width_m));

@@ -393,3 +393,86 @@ TEST(TsdfFusion, CoarseFirstRaycastIsAsAccurateAsTracingEveryStridePixel) {
   std::printf("coarse-first rms %.4f m (%d px), every ray %.4f m (%d px)\n", coarse_errors.rms_m, coarse_errors.pixels,
               every_errors.rms_m, every_errors.pixels);
 }
+
+namespace {
+
+// Six frames of the block field with 0.2 px disparity noise, fused into *fusion.
+void fuse_block_field_walk(ff::StereoFusion* fusion, std::mt19937* rng) {
+  const ff::PinholeCamera& camera = fusion->fusion().camera();
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  cv::Mat truth, disparity;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Isometry3d X_WC = ff::head_camera_pose(0.05 * k, 0.02 * k, 0.01 * k);
+    scene.render_depth(camera, X_WC, &truth);
+    ff::noisy_disparity(truth, camera, 0.2, rng, &disparity);
+    ASSERT_TRUE(fusion->process_disparity(disparity, X_WC, "walk " + std::to_string(k)).fused);
+  }
+}
+
+uint64_t volume_checksum(const ff::TsdfVolume& volume) {
+  uint64_t sum = 0;
+  const std::size_t n = static_cast<std::size_t>(volume.block_count()) * ff::TsdfVolume::kBlockVoxels;
+  for (std::size_t i = 0; i < n; ++i)
+    sum = sum * 1099511628211ull + static_cast<uint16_t>(volume.data()[i].tsdf_q) * 65536ull + volume.data()[i].weight;
+  return sum;
+}
+
+}  // namespace
+
+TEST(StereoFusion, FrameWhosePoseIsNotThatOfItsImageIsNotIntegrated) {
+  const ff::PinholeCamera camera;
+  ff::FusionOptions options;
+  options.align_reset_after = 3;
+  ff::StereoFusion fusion(camera, options);
+  std::mt19937 rng(7);
+  fuse_block_field_walk(&fusion, &rng);
+  const ff::SyntheticScene scene = ff::block_field_scene();
+  cv::Mat truth, disparity, depth;
+
+  // The image was taken 6 cm behind where its pose says (a pose newer than the image, as a
+  // renderer that lags its pose stream produces): the alignment needs cm to bring it onto the
+  // fused surface, so the frame is dropped with one log line and the volume is untouched.
+  const Eigen::Isometry3d X_taken = ff::head_camera_pose(0.25, 0.1, 0.05);
+  Eigen::Isometry3d X_claimed = X_taken;
+  X_claimed.translation() += X_taken.linear() * Eigen::Vector3d(0.0, 0.0, 0.06);
+  scene.render_depth(camera, X_taken, &truth);
+  ff::noisy_disparity(truth, camera, 0.2, &rng, &disparity);
+  ff::disparity_to_depth(disparity, camera, options.min_depth_m, options.max_depth_m, &depth);
+  const ff::AlignResult stale = fusion.fusion().align(depth, X_claimed);
+  ASSERT_TRUE(stale.judged);
+  EXPECT_FALSE(stale.consistent);
+  EXPECT_GT(stale.correction_m, 0.03);
+  // The refined pose is nearer the true one than the claimed pose was.
+  EXPECT_LT((stale.X_WC.translation() - X_taken.translation()).norm(), 0.04);
+
+  std::vector<std::string> lines;
+  foothold::log::set_sink([&](foothold::log::Level, const std::string& line) { lines.push_back(line); });
+  const uint64_t before = volume_checksum(fusion.fusion().volume());
+  const ff::FrameOutcome dropped = fusion.process_disparity(disparity, X_claimed, "stale");
+  EXPECT_FALSE(dropped.fused);
+  EXPECT_EQ(volume_checksum(fusion.fusion().volume()), before);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_NE(lines[0].find("stale: dropped frame: disagrees with the fused surface"), std::string::npos) << lines[0];
+
+  // The same image with its true pose needs under a centimetre and is fused.
+  const ff::AlignResult right = fusion.fusion().align(depth, X_taken);
+  ASSERT_TRUE(right.judged);
+  EXPECT_TRUE(right.consistent);
+  EXPECT_LT(right.correction_m, 0.01);
+  EXPECT_LT(right.free_space_fraction, 0.01);
+  lines.clear();
+  EXPECT_TRUE(fusion.process_disparity(disparity, X_taken, "right").fused);
+  EXPECT_TRUE(lines.empty());
+
+  // Frames that keep disagreeing mean the volume is what is wrong: after align_reset_after in
+  // a row it restarts (and that frame is fused).
+  for (int k = 0; k < 2; ++k) EXPECT_FALSE(fusion.process_disparity(disparity, X_claimed, "stale").fused);
+  lines.clear();
+  const ff::FrameOutcome third = fusion.process_disparity(disparity, X_claimed, "stale 3");
+  foothold::log::set_sink({});
+  EXPECT_TRUE(third.fused);
+  EXPECT_TRUE(third.volume_reset);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_NE(lines[0].find("3 frames in a row disagreed with the fused surface: volume reset"), std::string::npos)
+      << lines[0];
+}

@@ -79,6 +79,17 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
   o.raycast_stride_px = static_cast<int>(number(c, "fusion.raycast_stride_px", o.raycast_stride_px, 1, 8));
   o.raycast_coarse_first = c.get<bool>("fusion.raycast_coarse_first", o.raycast_coarse_first);
   o.threads = static_cast<int>(number(c, "fusion.threads", o.threads, 0, 256));
+  o.align_to_model = c.get<bool>("fusion.align.enabled", o.align_to_model);
+  o.align_apply_correction = c.get<bool>("fusion.align.apply_correction", o.align_apply_correction);
+  o.align_stride_px = static_cast<int>(number(c, "fusion.align.stride_px", o.align_stride_px, 1, 256));
+  o.align_iterations = static_cast<int>(number(c, "fusion.align.iterations", o.align_iterations, 1, 50));
+  o.align_min_points = static_cast<int>(number(c, "fusion.align.min_points", o.align_min_points, 1, 1e6));
+  o.align_max_correction_m = number(c, "fusion.align.max_correction_m", o.align_max_correction_m, 0.0, 10.0);
+  o.align_max_correction_deg = number(c, "fusion.align.max_correction_deg", o.align_max_correction_deg, 0.0, 180.0);
+  o.align_max_free_space_fraction =
+      number(c, "fusion.align.max_free_space_fraction", o.align_max_free_space_fraction, 0.0, 1.0);
+  o.align_outlier_bands = number(c, "fusion.align.outlier_bands", o.align_outlier_bands, 0.1, 10.0);
+  o.align_reset_after = static_cast<int>(number(c, "fusion.align.reset_after_frames", o.align_reset_after, 1, 1e9));
   config.reset_jump_m = number(c, "reset_jump_m", config.reset_jump_m, 1e-3, 1e3);
 
   const std::string publish = c.get<std::string>("service.publish", "every_frame");

@@ -1,6 +1,7 @@
 #include "foothold/fusion/stereo_fusion.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include <foothold/common/log.hpp>
@@ -22,6 +23,7 @@ StereoFusion::StereoFusion(const PinholeCamera& camera, const FusionOptions& opt
 void StereoFusion::reset() {
   fusion_.reset();
   has_last_pose_ = false;
+  rejected_in_row_ = 0;
 }
 
 std::string StereoFusion::check_frame(const cv::Mat& image, const std::optional<Eigen::Isometry3d>& X_WC) const {
@@ -77,10 +79,32 @@ FrameOutcome StereoFusion::fuse(const Eigen::Isometry3d& X_WC, const std::string
   } else {
     outcome.volume_reset = true;
   }
-  outcome.integrate = fusion_.integrate(input_depth_m_, X_WC);
-  last_X_WC_ = X_WC;
+  Eigen::Isometry3d X_WC_fused = X_WC;
+  if (fusion_.options().align_to_model && !outcome.volume_reset) {
+    outcome.align = fusion_.align(input_depth_m_, X_WC);
+    const AlignResult& a = outcome.align;
+    if (!a.consistent) {
+      std::ostringstream reason;
+      reason << std::fixed << std::setprecision(1) << "disagrees with the fused surface (" << 100.0 * a.free_space_fraction << " % of " << a.points
+             << " samples in fused free space after a correction of " << 100.0 * a.correction_m << " cm, "
+             << a.correction_deg << " deg): is its pose that of the image?";
+      if (++rejected_in_row_ < fusion_.options().align_reset_after) {
+        FrameOutcome dropped = drop(frame_name, reason.str());
+        dropped.align = a;
+        return dropped;
+      }
+      log::warn(frame_name, ": ", rejected_in_row_, " frames in a row disagreed with the fused surface: volume reset");
+      fusion_.reset();
+      outcome.volume_reset = true;
+    } else if (a.judged && fusion_.options().align_apply_correction) {
+      X_WC_fused = a.X_WC;
+    }
+  }
+  rejected_in_row_ = 0;
+  outcome.integrate = fusion_.integrate(input_depth_m_, X_WC_fused);
+  last_X_WC_ = X_WC_fused;
   has_last_pose_ = true;
-  if (raycast) outcome.raycast = fusion_.raycast(X_WC, &fused_depth_m_, &input_depth_m_);
+  if (raycast) outcome.raycast = fusion_.raycast(X_WC_fused, &fused_depth_m_, &input_depth_m_);
   outcome.fused = true;
   return outcome;
 }

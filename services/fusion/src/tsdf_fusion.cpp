@@ -37,6 +37,10 @@ const FusionOptions& checked(const FusionOptions& o) {
     throw std::invalid_argument("fusion: need 0 < min_depth_m < max_depth_m");
   if (o.block_sample_stride_px < 1 || o.raycast_stride_px < 1)
     throw std::invalid_argument("fusion: strides must be >= 1 pixel");
+  if (o.align_stride_px < 1 || o.align_iterations < 0 || o.align_min_points < 1 || o.align_reset_after < 1 ||
+      !(o.align_max_correction_m >= 0.0) || !(o.align_max_correction_deg >= 0.0) ||
+      !(o.align_max_free_space_fraction >= 0.0) || !(o.align_outlier_bands > 0.0))
+    throw std::invalid_argument("fusion: alignment strides, counts and limits must be positive");
   if (!std::isfinite(o.lookahead_m) || !std::isfinite(o.center_below_camera_m) ||
       !positive(o.recenter_distance_m))
     throw std::invalid_argument("fusion: volume placement values must be finite");
@@ -80,6 +84,7 @@ TsdfFusion::TsdfFusion(const PinholeCamera& camera, const FusionOptions& options
   tiles_y_ = (camera.height + kTilePx - 1) / kTilePx;
   tile_near_.resize(static_cast<std::size_t>(tiles_x_ * tiles_y_));
   tile_far_.resize(tile_near_.size());
+  align_sums_.resize(static_cast<std::size_t>(pool_.threads()));
 }
 
 void TsdfFusion::reset() { placed_ = false; }

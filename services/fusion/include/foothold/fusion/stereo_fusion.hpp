@@ -18,6 +18,7 @@ struct FrameOutcome {
   bool fused = false;
   std::string dropped_reason;  // set when !fused
   bool volume_reset = false;   // a pose jump (or the first frame) restarted the volume
+  AlignResult align;           // frame-to-model alignment (iterations 0: not run)
   IntegrateStats integrate;
   RaycastStats raycast;        // zero when the frame was not raycast
 };
@@ -35,7 +36,9 @@ class StereoFusion {
   /// Fuses one disparity frame (CV_16UC1, 1/16 px) seen from X_WC and, when `raycast`, renders
   /// fused_depth_m() from the same pose. A frame of the wrong size or type, with no valid
   /// disparity, or without a usable pose is dropped: one warning naming `frame_name` and the
-  /// reason is logged and the volume is unchanged.
+  /// reason is logged and the volume is unchanged. So is a frame the frame-to-model check
+  /// (FusionOptions::align_to_model, TsdfFusion::align) finds inconsistent with the volume,
+  /// unless it is the align_reset_after-th in a row: then the volume restarts with that frame.
   FrameOutcome process_disparity(const cv::Mat& disparity16, const std::optional<Eigen::Isometry3d>& X_WC,
                                  const std::string& frame_name, bool raycast = true);
   /// Same for a depth image in uint16 millimetres (CV_16UC1).
@@ -67,6 +70,7 @@ class StereoFusion {
   cv::Mat fused_depth_m_;
   Eigen::Isometry3d last_X_WC_ = Eigen::Isometry3d::Identity();
   bool has_last_pose_ = false;
+  int rejected_in_row_ = 0;
 };
 
 /// Back-projects every `stride`-th pixel with depth into world points (p_W = X_WC p_C),

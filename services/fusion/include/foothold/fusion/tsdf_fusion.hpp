@@ -62,6 +62,35 @@ struct FusionOptions {
   bool raycast_coarse_first = true;
   /// Worker threads including the caller.
   int threads = 2;
+
+  /// Frame-to-model alignment before each integration (see TsdfFusion::align): the frame's
+  /// points are moved onto the fused surface by Gauss-Newton on the TSDF, so that a frame
+  /// whose pose is a little off (latency, a stale or jittering pose) does not smear the
+  /// surfaces; a frame that cannot be brought onto the surface is not integrated.
+  bool align_to_model = true;
+  /// Integrate with the refined pose (true) or with the given one, using the alignment only
+  /// to judge the frame (false).
+  bool align_apply_correction = false;
+  /// One pixel in this many (each direction) is a sample point.
+  int align_stride_px = 12;
+  int align_iterations = 5;
+  /// Samples needed on observed surface for the frame to be judged (fewer: a new view,
+  /// integrated as given).
+  int align_min_points = 150;
+  /// Corrections beyond these are not believed: the frame is not integrated.
+  double align_max_correction_m = 0.025;
+  double align_max_correction_deg = 2.0;
+  /// After alignment, the fraction of judged samples that lie more than
+  /// `align_outlier_bands` of their truncation band in front of the fused surface, inside
+  /// space the volume has seen empty, may be at most this; a frame above it contradicts what
+  /// was fused (typically: it was taken from elsewhere than its pose says).
+  double align_max_free_space_fraction = 0.05;
+  double align_outlier_bands = 0.9;
+  /// This many frames rejected in a row restart the volume: it is then the volume that is
+  /// wrong (or the world changed), not the frames. 10 s at 15 Hz: the stack's simulator
+  /// rendered from stale poses for up to 64 frames in a row (README), and restarting on such
+  /// a run rebuilds the volume from the stale frames.
+  int align_reset_after = 150;
 };
 
 /// The truncation band half-width for a measurement at depth_m, metres (see FusionOptions).
@@ -76,6 +105,19 @@ struct IntegrateStats {
 };
 struct RaycastStats {
   int pixels_with_depth = 0;
+  double ms = 0.0;
+};
+
+/// What TsdfFusion::align found for one frame.
+struct AlignResult {
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // the refined pose
+  int points = 0;             // samples on observed surface (judged)
+  bool judged = false;        // points >= align_min_points
+  bool consistent = true;     // judged and within the limits, or not judged
+  double correction_m = 0.0, correction_deg = 0.0;  // refined pose against the given one
+  double free_space_fraction = 0.0;  // judged samples in fused free space (after alignment)
+  double rms_m = 0.0;         // residual of the inlier samples after alignment
+  int iterations = 0;
   double ms = 0.0;
 };
 
@@ -100,6 +142,16 @@ class TsdfFusion {
   /// get the running-average update; voxels more than a truncation behind are untouched.
   /// Preconditions (the caller validates input): size matches, X_WC finite and rigid.
   IntegrateStats integrate(const cv::Mat& depth_m, const Eigen::Isometry3d& X_WC);
+
+  /// Aligns a depth image (as for integrate()) taken from about X_WC_guess with the fused
+  /// surface: Gauss-Newton on the fused TSDF sampled at one pixel in align_stride_px^2,
+  /// with a Huber weight and a small prior toward the guess (directions the view does not
+  /// constrain, such as sliding along flat ground, stay where the guess put them). Only
+  /// samples whose 8 trilinear corners have weight >= min_weight count. The result is
+  /// `consistent` unless enough samples were judged and the correction exceeds the
+  /// align_max_correction limits or too many samples still lie in fused free space.
+  /// Reads the volume only.
+  AlignResult align(const cv::Mat& depth_m, const Eigen::Isometry3d& X_WC_guess);
 
   /// Renders the fused surface seen from X_WC into *depth_m (CV_32FC1, the camera's size,
   /// 0 where no surface of weight >= min_weight lies within the depth range): the first
@@ -134,6 +186,8 @@ class TsdfFusion {
   const Voxel& nearest_voxel(const Eigen::Vector3f& q) const;
 
   bool sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const;
+  // Trilinear value and gradient (per voxel) where all 8 corners have weight >= min_weight.
+  bool sample_with_gradient(const Eigen::Vector3f& q, uint16_t min_weight, float* tsdf, Eigen::Vector3f* gradient) const;
   void fill_between_rays(cv::Mat* depth_m);
   Eigen::Vector3i wanted_origin_block(const Eigen::Isometry3d& X_WC) const;
 
@@ -152,6 +206,24 @@ class TsdfFusion {
   int tiles_x_ = 0, tiles_y_ = 0;
   std::vector<float> tile_near_, tile_far_;
   std::vector<std::vector<Eigen::Vector3f>> surface_per_thread_;
+  std::vector<Eigen::Vector3f> align_points_C_;
+  std::vector<float> align_band_;
+  // One alignment pass's normal equations and counts, per thread.
+  struct AlignSums {
+    Eigen::Matrix<double, 6, 6> H;
+    Eigen::Matrix<double, 6, 1> b;
+    int points = 0;      // samples on observed surface
+    int free_space = 0;  // of those, far in front of the fused surface
+    int inliers = 0;
+    double inlier_sq = 0.0;
+    void clear() {
+      H.setZero();
+      b.setZero();
+      points = free_space = inliers = 0;
+      inlier_sq = 0.0;
+    }
+  };
+  std::vector<AlignSums> align_sums_;
 };
 
 }  // namespace foothold::fusion
