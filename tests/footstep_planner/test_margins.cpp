@@ -167,6 +167,46 @@ TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
         << foot_name(s.foot) << " foot at x " << s.p_W.x() << " straddles the crease";
 }
 
+TEST(RegionMargins, ATopOnlyPartlyAboveARegionBlocksItWhereItIsAbove) {
+  // The DRC ramp's top from fused stereo: the 10° ramp's region runs 5 cm past its end
+  // (x 2.80) under the peak's left half, a pallet rolled 8° outward whose ridge side stands
+  // 13 cm above the ramp's end and whose outer side lies level with it. The pallet is
+  // neither wholly above the ramp nor a crease (their heights differ by more than 5 cm
+  // there), yet the ramp must end where the pallet stands on it.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = 0.03;
+  params.timeout_s = 5.0;
+  const double pitch = std::tan(10.0 * M_PI / 180.0), roll = std::tan(8.0 * M_PI / 180.0);
+  Problem problem;
+  problem.regions = {sloped(0, 1.63, 2.848, -1.19, 1.19, 0.146 - 1.6 * pitch, pitch, 0.0),
+                     sloped(1, 2.805, 4.006, 0.027, 1.192, 0.514, 0.0, -roll)};
+  std::vector<std::string> notes;
+  for (const Region& r : preprocess_regions(problem.regions, params, &notes)) {
+    if (r.id != 0) continue;
+    for (const auto& v : r.polygon_xy) {
+      // Where the pallet stands 2 cm or more above the ramp (y < 0.97 at the ramp's end),
+      // nothing of the ramp reaches within obstacle_margin_m of it.
+      if (v.y() > 0.05 && v.y() < 0.9) EXPECT_LE(v.x(), 2.805 - 0.02 + 1e-9) << "ramp vertex at y " << v.y();
+    }
+  }
+  // A stance on the ramp's top steps up onto the pallet without a foot under its edge.
+  const double z_foot = 0.146 + (2.5 - 1.6) * pitch;
+  problem.start_left = {{2.5, 0.40, z_foot}, 0.0};
+  problem.start_right = {{2.5, 0.14, z_foot}, 0.0};
+  problem.goal.p_W = {3.2, 0.45, 0.45};
+  params.max_steps = 6;
+  const Plan plan = plan_footsteps(problem, params);
+  ASSERT_FALSE(plan.steps.empty()) << plan.message;
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  for (const PlannedStep& s : plan.steps) {
+    if (s.region_id != 0) continue;
+    const double toe_x = s.p_W.x() + 0.125 * std::cos(s.rpy_rad.z()) + 0.075 * std::abs(std::sin(s.rpy_rad.z()));
+    EXPECT_LE(toe_x, 2.785 + 1e-6) << foot_name(s.foot) << " foot on the ramp reaches under the pallet";
+  }
+  EXPECT_EQ(plan.steps.back().region_id, 1);
+}
+
 TEST(RegionMargins, ATreadReachingIntoTheGrownLandingAboveStaysOnePiece) {
   // From a live stairs walk: the landing (z 0.86) comes out as convex pieces around the
   // hole the feet leave in the sweep; one ends 3 mm short of the tread below (z 0.70) with

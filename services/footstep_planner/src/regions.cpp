@@ -157,6 +157,20 @@ std::vector<Eigen::Vector2d> with_edge_margin(const std::vector<Eigen::Vector2d>
   return out;
 }
 
+// Clipping leaves repeated and collinear vertices: the strict corners of a convex,
+// counter-clockwise polygon.
+std::vector<Eigen::Vector2d> strict_corners(const std::vector<Eigen::Vector2d>& poly) {
+  std::vector<Eigen::Vector2d> out;
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n && n >= 3; ++i) {
+    const Eigen::Vector2d& p = poly[(i + n - 1) % n];
+    const Eigen::Vector2d& q = poly[i];
+    const Eigen::Vector2d& r = poly[(i + 1) % n];
+    if ((q - p).norm() > 1e-9 && (r - q).norm() > 1e-9 && cross(q - p, r - q) > 1e-12) out.push_back(q);
+  }
+  return out;
+}
+
 double area(const std::vector<Eigen::Vector2d>& poly) {
   double a2 = 0.0;
   for (size_t i = 0; i < poly.size(); ++i) a2 += cross(poly[i], poly[(i + 1) % poly.size()]);
@@ -278,14 +292,7 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
           Surface merged;
           merged.plane_W = surfaces[a].plane_W;
           merged.walkable = true;
-          // Clipping leaves repeated and collinear vertices: keep the strict corners.
-          const size_t n = bridge.size();
-          for (size_t i = 0; i < n && n >= 3; ++i) {
-            const Eigen::Vector2d& p = bridge[(i + n - 1) % n];
-            const Eigen::Vector2d& q = bridge[i];
-            const Eigen::Vector2d& r = bridge[(i + 1) % n];
-            if ((q - p).norm() > 1e-9 && (r - q).norm() > 1e-9 && cross(q - p, r - q) > 1e-12) merged.polygon_xy.push_back(q);
-          }
+          merged.polygon_xy = strict_corners(bridge);
           if (merged.polygon_xy.size() < 3) continue;
           // A bridge no larger than one of its pieces adds nothing.
           if (area(merged.polygon_xy) <= std::max(area(surfaces[a].polygon_xy), area(surfaces[b].polygon_xy)) + 1e-6) continue;
@@ -340,14 +347,16 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
     for (size_t k = 0; k < surfaces.size(); ++k) {
       if (k == i || !usable[k]) continue;
       const Surface& top = surfaces[k];
-      double above_min = 1e300;
-      for (const auto& v : top.polygon_xy) above_min = std::min(above_min, top.height(v) - base.height(v));
+      double above_min = 1e300, above_max = -1e300;
+      for (const auto& v : top.polygon_xy) {
+        above_min = std::min(above_min, top.height(v) - base.height(v));
+        above_max = std::max(above_max, top.height(v) - base.height(v));
+      }
       // A face through the region (a box side) or far above it does not block it.
       const bool stacked = above_min >= kClearance_m && above_min <= kRobotHeight_m;
       Eigen::Vector2d crease_a;
       double crease_b;
-      if (!stacked) {
-        if (!crease_side(base, top, &crease_a, &crease_b)) continue;
+      if (!stacked && crease_side(base, top, &crease_a, &crease_b)) {
         std::vector<std::vector<Eigen::Vector2d>> kept_side;
         for (const auto& piece : pieces) {
           std::vector<Eigen::Vector2d> half = clip(piece, crease_a, crease_b);
@@ -356,17 +365,42 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
         pieces = std::move(kept_side);
         continue;
       }
+      // A walkable top only partly above the region's plane, and not at a crease (a pallet
+      // rolled 8° whose outer side lies level with a 10° ramp's end and whose ridge side
+      // stands 13 cm above it), whose raised part the region reaches under, blocks it where
+      // it stands at least kClearance_m above: the solid block is under that part. On fused
+      // stereo the ramp's region ran 5 cm under such a pallet and a foot was put there.
+      std::vector<Eigen::Vector2d> raised;
+      if (stacked) {
+        raised = top.polygon_xy;
+      } else if (top.walkable && above_max >= kClearance_m && above_min <= kRobotHeight_m) {
+        // top.height - base.height = h·p + h0, linear in p.
+        const Eigen::Vector4d& n = base.plane_W;
+        const Eigen::Vector4d& m = top.plane_W;
+        const Eigen::Vector2d h(n[0] / n[2] - m[0] / m[2], n[1] / n[2] - m[1] / m[2]);
+        const double h0 = n[3] / n[2] - m[3] / m[2];
+        raised = clip(top.polygon_xy, -h, h0 - kClearance_m);
+        raised = strict_corners(clip(raised, h, kRobotHeight_m - h0));
+        // Only where that part overlaps the region (its polygon reaches under the block): a
+        // tilted neighbour that merely rises beside it leaves it as a stacked one would not.
+        std::vector<Eigen::Vector2d> under = raised;
+        std::vector<double> off;
+        const auto normals = edge_normals(base.polygon_xy, &off);
+        for (size_t e = 0; e < normals.size() && under.size() >= 3; ++e) under = clip(under, normals[e], off[e]);
+        if (raised.size() < 3 || under.size() < 3 || area(under) < 1e-4) raised.clear();
+      }
+      if (raised.size() < 3) continue;
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
         std::vector<double> off;
-        const auto normals = grown_halfplanes(top.polygon_xy, params.obstacle_margin_m, &off);
+        const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, &off);
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
           for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
         }
         if (disjoint) next.push_back(piece);
-        else for (auto& sub : subtract(piece, top.polygon_xy, params.obstacle_margin_m)) next.push_back(std::move(sub));
+        else for (auto& sub : subtract(piece, raised, params.obstacle_margin_m)) next.push_back(std::move(sub));
       }
       pieces = std::move(next);
     }
