@@ -186,10 +186,29 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
     for (const GrownRegion& region : grown) project_onto_plane(region.plane, viewpoint_A, region.points, &on_planes);
   }
   const std::vector<Eigen::Vector3f>& polygon_points = viewpoint_C ? on_planes : working;
+  // The ground, when reported, is the largest region by far (half the crop's points): it
+  // goes first, so one thread fits its outline while the other fits the block tops.
+  const bool fit_ground = options.ground.report_as_region && ground.plane && ground_points.size() >= 3;
+  const std::size_t first_region = fit_ground ? 1 : 0;
   std::vector<PlanarRegion> fitted(grown.size());
   std::vector<uint8_t> usable(grown.size(), 0);
-  parallel_for(grown.size(), threads, 1, [&](std::size_t begin, std::size_t end, int) {
-    for (std::size_t r = begin; r < end; ++r) {
+  PlanarRegion ground_region;
+  bool ground_usable = false;
+  parallel_for(grown.size() + first_region, threads, 1, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t task = begin; task < end; ++task) {
+      if (task < first_region) {
+        std::vector<uint32_t> all(ground_points.size());
+        for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<uint32_t>(i);
+        Plane plane;
+        float rms = 0;
+        ground_usable = fit_plane(ground_points, &all, Eigen::Vector3f::UnitZ(), &plane, &rms) &&
+                        fitter.fit(ground_points, all, plane, stance_x_A, &ground_region);
+        ground_region.num_points = static_cast<int>(ground_points.size());
+        ground_region.rms_m = rms;
+        ground_region.is_ground = true;
+        continue;
+      }
+      const std::size_t r = task - first_region;
       usable[r] = fitter.fit(polygon_points, grown[r].points, grown[r].plane, stance_x_A, &fitted[r]);
       fitted[r].num_points = static_cast<int>(grown[r].points.size());
       fitted[r].rms_m = grown[r].rms_m;
@@ -213,20 +232,9 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   for (int& label : labels) {
     if (label >= 0) label = new_label[static_cast<std::size_t>(label)];
   }
-  if (options.ground.report_as_region && ground.plane && ground_points.size() >= 3) {
-    std::vector<uint32_t> all(ground_points.size());
-    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<uint32_t>(i);
-    PlanarRegion region;
-    Plane plane;
-    float rms = 0;
-    if (fit_plane(ground_points, &all, Eigen::Vector3f::UnitZ(), &plane, &rms) &&
-        fitter.fit(ground_points, all, plane, stance_x_A, &region)) {
-      region.id = static_cast<int>(result.regions.size());
-      region.num_points = static_cast<int>(ground_points.size());
-      region.rms_m = rms;
-      region.is_ground = true;
-      result.regions.push_back(std::move(region));
-    }
+  if (ground_usable) {
+    ground_region.id = static_cast<int>(result.regions.size());
+    result.regions.push_back(std::move(ground_region));
   }
   const Eigen::Matrix3f R_CA = result.R_AC.transpose();
   for (PlanarRegion& region : result.regions) rotate_region(R_CA, &region);
