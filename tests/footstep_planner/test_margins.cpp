@@ -100,6 +100,20 @@ RegionInput sloped(int id, double x0, double x1, double y0, double y1, double c,
   return r;
 }
 
+// The plan from a stance with both feet at yaw 0 to `goal_W`, in at most max_steps; adds a
+// failure when there is none or it is not valid.
+Plan plan_from(Problem problem, PlannerParams params, const Eigen::Vector3d& left_W, const Eigen::Vector3d& right_W,
+               const Eigen::Vector3d& goal_W, int max_steps) {
+  problem.start_left = {left_W, 0.0};
+  problem.start_right = {right_W, 0.0};
+  problem.goal.p_W = goal_W;
+  params.max_steps = max_steps;
+  const Plan plan = plan_footsteps(problem, params);
+  EXPECT_FALSE(plan.steps.empty()) << plan.message;
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  return plan;
+}
+
 TEST(RegionMargins, NoFootStandsWhereRegionsOfDifferentTiltOverlapAtACrease) {
   // The DRC peak from a live sweep: two halves rolled ±8° outward meet at a ridge on y = 0,
   // and each segmented half leaks past it (the left one to y = -0.067, the right one to
@@ -121,13 +135,8 @@ TEST(RegionMargins, NoFootStandsWhereRegionsOfDifferentTiltOverlapAtACrease) {
     if (r.id == 1) EXPECT_NEAR(e.y_hi, -0.02, 1e-9);
   }
   // A walk along the ridge keeps both feet wholly on their own halves.
-  problem.start_left = {{3.0, 0.13, 0.45 - 0.13 * t}, 0.0};
-  problem.start_right = {{3.0, -0.13, 0.45 - 0.13 * t}, 0.0};
-  problem.goal.p_W = {3.7, 0.0, 0.45};
-  params.max_steps = 8;
-  const Plan plan = plan_footsteps(problem, params);
-  ASSERT_FALSE(plan.steps.empty()) << plan.message;
-  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  const Plan plan = plan_from(problem, params, {3.0, 0.13, 0.45 - 0.13 * t}, {3.0, -0.13, 0.45 - 0.13 * t}, {3.7, 0.0, 0.45}, 8);
+  ASSERT_FALSE(plan.steps.empty());
   for (const PlannedStep& s : plan.steps) {
     const double half_extent_y = 0.5 * (0.25 * std::abs(std::sin(s.rpy_rad.z())) + 0.15 * std::cos(s.rpy_rad.z()));
     EXPECT_TRUE(s.p_W.y() - half_extent_y >= 0.02 - 1e-6 || s.p_W.y() + half_extent_y <= -0.02 + 1e-6)
@@ -154,13 +163,8 @@ TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
     if (r.id == 1) EXPECT_NEAR(e.x_lo, 6.40, 1e-9);
   }
   const double z_foot = 0.2 + t * (6.38 - 6.1);
-  problem.start_left = {{6.1, 0.13, z_foot}, 0.0};
-  problem.start_right = {{6.1, -0.13, z_foot}, 0.0};
-  problem.goal.p_W = {6.9, 0.0, 0.2};
-  params.max_steps = 6;
-  const Plan plan = plan_footsteps(problem, params);
-  ASSERT_FALSE(plan.steps.empty()) << plan.message;
-  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  const Plan plan = plan_from(problem, params, {6.1, 0.13, z_foot}, {6.1, -0.13, z_foot}, {6.9, 0.0, 0.2}, 6);
+  ASSERT_FALSE(plan.steps.empty());
   EXPECT_EQ(plan.steps.back().region_id, 1);
   for (const PlannedStep& s : plan.steps)
     EXPECT_TRUE(s.p_W.x() + 0.125 <= 6.36 + 1e-6 || s.p_W.x() - 0.125 >= 6.40 - 1e-6)
@@ -192,13 +196,8 @@ TEST(RegionMargins, ATopOnlyPartlyAboveARegionBlocksItWhereItIsAbove) {
   }
   // A stance on the ramp's top steps up onto the pallet without a foot under its edge.
   const double z_foot = 0.146 + (2.5 - 1.6) * pitch;
-  problem.start_left = {{2.5, 0.40, z_foot}, 0.0};
-  problem.start_right = {{2.5, 0.14, z_foot}, 0.0};
-  problem.goal.p_W = {3.2, 0.45, 0.45};
-  params.max_steps = 6;
-  const Plan plan = plan_footsteps(problem, params);
-  ASSERT_FALSE(plan.steps.empty()) << plan.message;
-  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  const Plan plan = plan_from(problem, params, {2.5, 0.40, z_foot}, {2.5, 0.14, z_foot}, {3.2, 0.45, 0.45}, 6);
+  ASSERT_FALSE(plan.steps.empty());
   for (const PlannedStep& s : plan.steps) {
     if (s.region_id != 0) continue;
     const double toe_x = s.p_W.x() + 0.125 * std::cos(s.rpy_rad.z()) + 0.075 * std::abs(std::sin(s.rpy_rad.z()));

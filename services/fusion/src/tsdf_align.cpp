@@ -14,11 +14,6 @@
 namespace foothold::fusion {
 namespace {
 
-inline int floor_to_int(float x) {
-  const int i = static_cast<int>(x);
-  return i - (static_cast<float>(i) > x);
-}
-
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
@@ -26,17 +21,9 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
 bool TsdfFusion::sample_with_gradient(const Eigen::Vector3f& q, uint16_t min_weight, float* tsdf,
                                       Eigen::Vector3f* gradient) const {
-  int i0[3];
+  const int32_t *tx, *ty, *tz;
   float frac[3];
-  for (int a = 0; a < 3; ++a) {
-    const float x = q[a] - 0.5f;  // voxel centres sit at integer + 0.5
-    i0[a] = floor_to_int(x);
-    frac[a] = x - static_cast<float>(i0[a]);
-    if (static_cast<unsigned>(i0[a]) >= static_cast<unsigned>(volume_.axis_voxels(a) - 1)) return false;
-  }
-  const int32_t* tx = volume_.axis_table(0) + i0[0];
-  const int32_t* ty = volume_.axis_table(1) + i0[1];
-  const int32_t* tz = volume_.axis_table(2) + i0[2];
+  if (!trilinear_cell(q, &tx, &ty, &tz, frac)) return false;
   const Voxel* data = volume_.data();
   float c[8];
   for (int k = 0; k < 8; ++k) {

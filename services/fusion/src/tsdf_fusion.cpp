@@ -302,18 +302,25 @@ void TsdfFusion::compute_ray_ranges(const Eigen::Isometry3d& X_WC) {
   }
 }
 
-bool TsdfFusion::sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const {
+bool TsdfFusion::trilinear_cell(const Eigen::Vector3f& q, const int32_t** tx, const int32_t** ty,
+                                const int32_t** tz, float frac[3]) const {
   int i0[3];
-  float frac[3];
   for (int a = 0; a < 3; ++a) {
     const float x = q[a] - 0.5f;  // voxel centres sit at integer + 0.5
     i0[a] = floor_to_int(x);
     frac[a] = x - static_cast<float>(i0[a]);
     if (static_cast<unsigned>(i0[a]) >= static_cast<unsigned>(volume_.axis_voxels(a) - 1)) return false;
   }
-  const int32_t* tx = volume_.axis_table(0) + i0[0];
-  const int32_t* ty = volume_.axis_table(1) + i0[1];
-  const int32_t* tz = volume_.axis_table(2) + i0[2];
+  *tx = volume_.axis_table(0) + i0[0];
+  *ty = volume_.axis_table(1) + i0[1];
+  *tz = volume_.axis_table(2) + i0[2];
+  return true;
+}
+
+bool TsdfFusion::sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const {
+  const int32_t *tx, *ty, *tz;
+  float frac[3];
+  if (!trilinear_cell(q, &tx, &ty, &tz, frac)) return false;
   const Voxel* data = volume_.data();
   const float wx[2] = {1.0f - frac[0], frac[0]}, wy[2] = {1.0f - frac[1], frac[1]}, wz[2] = {1.0f - frac[2], frac[2]};
   // Unobserved corners (the edge of what the camera saw) are left out and the others

@@ -186,6 +186,10 @@ class TsdfFusion {
   const Voxel& nearest_voxel(const Eigen::Vector3f& q) const;
 
   bool sample_trilinear(const Eigen::Vector3f& q, float* tsdf) const;
+  /// The 8 voxels around q (voxel units): corner k is data()[tx[k & 1] + ty[(k >> 1) & 1] +
+  /// tz[k >> 2]], and frac the position inside the cell. False when the cell leaves the volume.
+  bool trilinear_cell(const Eigen::Vector3f& q, const int32_t** tx, const int32_t** ty, const int32_t** tz,
+                      float frac[3]) const;
   // Trilinear value and gradient (per voxel) where all 8 corners have weight >= min_weight.
   bool sample_with_gradient(const Eigen::Vector3f& q, uint16_t min_weight, float* tsdf, Eigen::Vector3f* gradient) const;
   void fill_between_rays(cv::Mat* depth_m);
