@@ -134,6 +134,33 @@ TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {
   EXPECT_NEAR(near.translation().x(), 0.5, 1e-12);
 }
 
+// The DRC entry pallet ends at x 1.60 and the ramp's region starts at 1.63: a carrot at
+// 1.62 in between, where no stance can centre, moves to the nearest point along its heading
+// where a sole (grown by the edge margin) fits: 0.145 m onto the ramp ahead, at the ramp's
+// height, nearer than the pallet behind.
+TEST(Planning, ACarrotInAGapMovesWhereAStanceFits) {
+  PlanningOptions options;  // sole 0.25 x 0.15 m, edge margin 0.02 m
+  const double tilt = 10.0 * M_PI / 180.0;
+  auto ramp = square_region(1, 1.63, -1.2, 2.69, 1.2, 0.0, Eigen::Vector3d(-std::sin(tilt), 0, std::cos(tilt)));
+  ramp.offset = -(-std::sin(tilt) * 1.6 + std::cos(tilt) * 0.146);  // through (1.6, 0, 0.146)
+  const auto regions = list_of({square_region(0, 0.40, -1.2, 1.60, 1.2, 0.2), ramp});
+  const Eigen::Isometry3d snapped = snap_carrot(make_isometry(1.62, 0.02, 0.2, 0, 0, 0), regions, options);
+  EXPECT_NEAR(snapped.translation().x(), 1.78, 1e-9);
+  EXPECT_NEAR(snapped.translation().y(), 0.02, 1e-9);
+  EXPECT_NEAR(snapped.translation().z(), 0.146 + std::tan(tilt) * 0.18, 1e-6);
+  // Facing the pallet, the pallet is ahead: 1.44 ahead is 0.18 away, the ramp's 1.78 0.16
+  // behind, so the ramp still wins; from 1.50 the pallet ahead (1.44) is nearer.
+  EXPECT_NEAR(snap_carrot(make_isometry(1.62, 0.0, 0.2, 0, 0, M_PI), regions, options).translation().x(), 1.78, 1e-9);
+  const Eigen::Isometry3d back = snap_carrot(make_isometry(1.50, 0.0, 0.2, 0, 0, M_PI), regions, options);
+  EXPECT_NEAR(back.translation().x(), 1.44, 1e-9);
+  EXPECT_NEAR(back.translation().z(), 0.2, 1e-6);
+  // Where a stance fits already: unchanged; over open space beyond the search: unchanged.
+  const Eigen::Isometry3d on_pallet = make_isometry(1.2, 0.0, 0.2, 0, 0, 0);
+  EXPECT_TRUE(snap_carrot(on_pallet, regions, options).isApprox(on_pallet));
+  const Eigen::Isometry3d lost = make_isometry(5.0, 0.0, 0.2, 0, 0, 0);
+  EXPECT_TRUE(snap_carrot(lost, regions, options).isApprox(lost));
+}
+
 drc::footstep_t step(double x, double y, bool right) {
   drc::footstep_t s{};
   s.pos = to_position_3d(make_isometry(x, y, 0, 0, 0, 0));

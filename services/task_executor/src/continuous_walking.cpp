@@ -111,7 +111,10 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
   record_.n_regions = regions.n_regions;
   stack.regions = regions;
   const Eigen::Isometry3d stance_W = event_.expected.frame_W();
-  const Eigen::Isometry3d goal_W = carrot_goal(stance_W, goal_xy_, planning_.carrot_distance_m);
+  Eigen::Isometry3d goal_W = carrot_goal(stance_W, goal_xy_, planning_.carrot_distance_m);
+  // A carrot short of the course goal goes onto terrain the planner can prove it reaches;
+  // the course goal itself stays where the operator put it.
+  if ((goal_W.translation().head<2>() - goal_xy_).norm() > 1e-6) goal_W = snap_carrot(goal_W, regions, planning_);
   auto iris = make_iris_regions(regions, yaw_of(goal_W.linear()), planning_);
   if (iris.empty()) {
     finish_replan(stack, Outcome::OUTCOME_NO_REGIONS,

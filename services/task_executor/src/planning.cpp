@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include "foothold/common/geometry.hpp"
 
@@ -235,6 +236,55 @@ Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Ve
   const double yaw = remaining > 1e-6 ? std::atan2(to_goal.y(), to_goal.x()) : yaw_of(stance_W.linear());
   const Eigen::Vector2d target = remaining <= distance_m ? goal_xy : Eigen::Vector2d(here + to_goal / remaining * distance_m);
   return make_isometry(target.x(), target.y(), stance_W.translation().z(), 0, 0, yaw);
+}
+
+Eigen::Isometry3d snap_carrot(const Eigen::Isometry3d& carrot_W, const foothold::planar_region_list_t& regions,
+                              const PlanningOptions& options, double search_m) {
+  const double min_nz = std::cos(options.max_slope_deg * M_PI / 180.0);
+  const double yaw = yaw_of(carrot_W.linear());
+  const Eigen::Vector2d ahead(std::cos(yaw), std::sin(yaw)), left_of_ahead(-ahead.y(), ahead.x());
+  const double half_length = 0.5 * options.foot_length_m + options.edge_margin_m;
+  const double half_width = 0.5 * options.foot_width_m + options.edge_margin_m;
+  // z of the first walkable piece holding the grown sole centred at p, along the heading.
+  auto height_at = [&](const Eigen::Vector2d& p) -> std::optional<double> {
+    for (const auto& region : regions.regions) {
+      const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
+      if (!n.allFinite() || n.norm() < 0.5 || n.z() / n.norm() < min_nz) continue;
+      auto holds = [&](const std::vector<std::vector<float>>& poly) {
+        const std::size_t k = poly.size();
+        if (k < 3) return false;
+        for (std::size_t i = 0; i < k; ++i) {
+          const Eigen::Vector2d a(poly[i][0], poly[i][1]), b(poly[(i + 1) % k][0], poly[(i + 1) % k][1]);
+          const Eigen::Vector2d edge = b - a;
+          if (edge.norm() < 1e-9) continue;
+          // Counter-clockwise from above: inside is left of every edge, by at least the
+          // rectangle's reach towards it.
+          const Eigen::Vector2d inward = Eigen::Vector2d(-edge.y(), edge.x()) / edge.norm();
+          const double reach = half_length * std::abs(inward.dot(ahead)) + half_width * std::abs(inward.dot(left_of_ahead));
+          if (inward.dot(p - a) < reach) return false;
+        }
+        return true;
+      };
+      bool inside = false;
+      if (region.n_convex_pieces > 0) {
+        for (const auto& piece : region.convex_pieces) inside = inside || holds(piece.vertices);
+      } else {
+        inside = holds(region.hull);
+      }
+      if (inside) return -(n.x() * p.x() + n.y() * p.y() + region.offset) / n.z();
+    }
+    return std::nullopt;
+  };
+  const Eigen::Vector2d here = carrot_W.translation().head<2>();
+  if (height_at(here)) return carrot_W;
+  constexpr double kStep_m = 0.02;
+  for (double d = kStep_m; d <= search_m + 1e-9; d += kStep_m) {
+    for (const double signed_d : {d, -d}) {
+      const Eigen::Vector2d p = here + signed_d * ahead;
+      if (const auto z = height_at(p)) return make_isometry(p.x(), p.y(), *z, 0, 0, yaw);
+    }
+  }
+  return carrot_W;
 }
 
 namespace {

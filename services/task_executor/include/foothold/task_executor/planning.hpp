@@ -90,6 +90,16 @@ class FootholdMemory {
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
                               double distance_m);
 
+/// `carrot_W` moved onto walkable terrain: when no walkable piece of `regions` (slope
+/// within options.max_slope_deg) holds a sole-sized rectangle centred on it along its
+/// heading (the foot grown by options.edge_margin_m), the nearest point along that heading
+/// (forward first at each distance, 2 cm apart, up to `search_m` either way) where one
+/// does, with z on that piece's plane; unchanged when there is none. A carrot in a gap, on
+/// a crease band or on an edge no stance can centre on makes the planner run to its deadline
+/// every time without proving anything.
+Eigen::Isometry3d snap_carrot(const Eigen::Isometry3d& carrot_W, const foothold::planar_region_list_t& regions,
+                              const PlanningOptions& options, double search_m = 0.5);
+
 /// A request from `start` to `goal_W` over `iris_regions`. The two start feet travel in
 /// existing_steps (left, then right, in contact); `lead_right` picks the first foot to move
 /// (-1 lets the planner choose). utime identifies the request.
