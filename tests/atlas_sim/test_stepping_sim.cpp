@@ -108,6 +108,26 @@ TEST(SteppingSim, EveryShippedCourseStartsOnFirmGround) {
   }
 }
 
+// The DRC course's 10 deg ramp is three rows of pitched blocks with 1 cm cracks between
+// them; a sole sample in a crack can hit the next block's back face, leaning 10 deg off
+// vertical, just under its edge. Wherever a sole stands on the ramp it must land on the
+// ramp's plane (a landing 0.8 m up was once reported as an impossible step up).
+TEST(SteppingSim, ASoleOverACrackLandsOnTheRampNotOnTheCracksFace) {
+  const terrain::World world(terrain::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/drc_finals_like.yaml"));
+  const double slope = std::tan(10.0 * M_PI / 180.0);
+  int landings = 0;
+  for (double x = 1.75; x <= 2.65; x += 0.0025) {
+    for (const double yaw_deg : {-6.0, 0.0, 4.0}) {
+      const Landing landing = settle_foot(world, ContactOptions{}, x, -0.06, yaw_deg * M_PI / 180.0, 1.5);
+      ASSERT_TRUE(landing.found) << "x " << x;
+      const double ramp_z = 0.146 + (x - 1.601) * slope;
+      EXPECT_NEAR(landing.X_WF.translation().z(), ramp_z, 0.03) << "sole at x " << x << ", yaw " << yaw_deg << " deg";
+      ++landings;
+    }
+  }
+  EXPECT_GT(landings, 1000);
+}
+
 TEST(SteppingSim, StepTimingIsTransferThenSwing) {
   auto world = make_world("");
   SteppingSim sim(*world, fast_options());

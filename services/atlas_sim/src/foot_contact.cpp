@@ -60,17 +60,30 @@ Landing settle_foot(const terrain::World& world, const ContactOptions& options, 
     *px = x_m + c * u - s * v;
     *py = y_m + s * u + c * v;
   };
+  // A sample in a crack between two blocks can hit a side face leaning 10 deg off vertical
+  // (a pitched ramp block's back) just under its top edge. No sole rests on such a face, and
+  // extrapolating its plane to the sole centre put one landing 0.8 m high: faces steeper than
+  // kSteepNz only count when nothing else is under the sole.
+  constexpr double kSteepNz = 0.5;  // 60 deg from horizontal
+  terrain::RayHit steep_top = top;
+  bool any_steep = false;
   for (int i = 0; i < n_along; ++i) {
     for (int j = 0; j < n_across; ++j) {
       double px, py;
       sample_xy(i, j, &px, &py);
       terrain::RayHit hit;
       if (!world.surface_below(px, py, z_from_m, &hit)) continue;
+      if (std::abs(hit.normal_W.normalized().z()) < kSteepNz) {
+        if (!any_steep || hit.point_W.z() > steep_top.point_W.z()) steep_top = hit;
+        any_steep = true;
+        continue;
+      }
       if (!any || hit.point_W.z() > top.point_W.z()) top = hit;
       any = true;
     }
   }
-  if (!any) return landing;
+  if (!any && !any_steep) return landing;
+  if (!any) top = steep_top;
 
   constexpr double kOnPlane_m = 0.005;
   const double kSameNormalCos = std::cos(2.0 * M_PI / 180.0);
