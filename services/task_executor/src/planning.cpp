@@ -66,6 +66,13 @@ double width_along(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector
 // planner: it keeps the whole foot inside a region itself, drops the regions too small for
 // a foot, and still treats them as terrain standing on the regions below (a stair tread the
 // foot cannot use must still keep the foot off the ground beneath it).
+// A region whose normal is finite and within max_slope_deg of vertical (atlas-sim falls on
+// steeper faces).
+bool walkable(const foothold::planar_region_t& region, const PlanningOptions& options) {
+  const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
+  return n.allFinite() && n.norm() >= 0.5 && n.z() / n.norm() >= std::cos(options.max_slope_deg * M_PI / 180.0);
+}
+
 void add_region(const std::vector<std::vector<float>>& vertices, const double normal[3], double offset,
                 double heading_rad, const PlanningOptions& options, bool require_foot_fits,
                 std::vector<drc::iris_region_t>* out) {
@@ -155,10 +162,8 @@ void add_region(const std::vector<std::vector<float>>& vertices, const double no
 std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
                                                   double heading_rad, const PlanningOptions& options) {
   std::vector<drc::iris_region_t> out;
-  const double min_nz = std::cos(options.max_slope_deg * M_PI / 180.0);
   for (const auto& region : regions.regions) {
-    const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
-    if (!n.allFinite() || n.norm() < 0.5 || n.z() / n.norm() < min_nz) continue;
+    if (!walkable(region, options)) continue;
     if (region.n_convex_pieces > 0) {
       for (const auto& piece : region.convex_pieces) {
         add_region(piece.vertices, region.normal, region.offset, heading_rad, options, true, &out);
@@ -216,7 +221,7 @@ void FootholdMemory::on_commit(const drc::footstep_plan_t& plan, const Stance& s
     const int k = plan.iris_region_assignments[i];
     if (k < 0 || k >= static_cast<int>(plan.iris_regions.size())) continue;
     const drc::footstep_t& f = plan.footsteps[i];
-    next.push_back({f.is_right_foot, Eigen::Vector3d(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z),
+    next.push_back({f.is_right_foot != 0, Eigen::Vector3d(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z),
                     plan.iris_regions[k]});
   }
   held_ = std::move(next);
@@ -240,16 +245,15 @@ Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Ve
 
 Eigen::Isometry3d snap_carrot(const Eigen::Isometry3d& carrot_W, const foothold::planar_region_list_t& regions,
                               const PlanningOptions& options, double search_m) {
-  const double min_nz = std::cos(options.max_slope_deg * M_PI / 180.0);
   const double yaw = yaw_of(carrot_W.linear());
-  const Eigen::Vector2d ahead(std::cos(yaw), std::sin(yaw)), left_of_ahead(-ahead.y(), ahead.x());
+  const Eigen::Vector2d ahead(std::cos(yaw), std::sin(yaw));
   const double half_length = 0.5 * options.foot_length_m + options.edge_margin_m;
   const double half_width = 0.5 * options.foot_width_m + options.edge_margin_m;
   // z of the first walkable piece holding the grown sole centred at p, along the heading.
   auto height_at = [&](const Eigen::Vector2d& p) -> std::optional<double> {
     for (const auto& region : regions.regions) {
+      if (!walkable(region, options)) continue;
       const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
-      if (!n.allFinite() || n.norm() < 0.5 || n.z() / n.norm() < min_nz) continue;
       auto holds = [&](const std::vector<std::vector<float>>& poly) {
         const std::size_t k = poly.size();
         if (k < 3) return false;
@@ -260,8 +264,7 @@ Eigen::Isometry3d snap_carrot(const Eigen::Isometry3d& carrot_W, const foothold:
           // Counter-clockwise from above: inside is left of every edge, by at least the
           // rectangle's reach towards it.
           const Eigen::Vector2d inward = Eigen::Vector2d(-edge.y(), edge.x()) / edge.norm();
-          const double reach = half_length * std::abs(inward.dot(ahead)) + half_width * std::abs(inward.dot(left_of_ahead));
-          if (inward.dot(p - a) < reach) return false;
+          if (inward.dot(p - a) < foot_support(inward, yaw, half_length, half_width)) return false;
         }
         return true;
       };
