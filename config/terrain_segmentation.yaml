@@ -64,3 +64,7 @@ service:
   max_cloud_points: 10000000
   use_viewpoint: true          # fit polygons from points moved onto the plane along their beam
   sensor_in_pelvis_m: [0.14, 0.0, 0.73]   # the beams' origin (MultiSense head) in the pelvis frame
+  # A PREPARE request's regions answer a later request whose stance is this close (the
+  # robot lands within a few cm of its plan; the crop's edge moves as much).
+  prepared_match_m: 0.03
+  prepared_match_deg: 3.0

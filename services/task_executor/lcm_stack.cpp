@@ -56,6 +56,7 @@ LcmStack::LcmStack(LcmNode& node, CloudChoice walking, CloudChoice standstill)
     StanceEvent event = to_stance_event(msg);
     require(!stance_event_ || event.utime >= stance_event_->utime, "utime went backwards");
     stance_event_ = event;
+    news();
   });
   node_.subscribe<drc::plan_status_t>("PLAN_EXECUTION_STATUS", [this](const drc::plan_status_t& msg, const Received&) {
     plan_status_ = msg;
@@ -72,15 +73,18 @@ LcmStack::LcmStack(LcmNode& node, CloudChoice walking, CloudChoice standstill)
     if (msg.request_id <= 0) return;  // unsolicited updates: the executor asks when it needs regions
     regions_[msg.request_id] = msg;
     keep_newest(&regions_, 8);
+    news();
   });
   node_.subscribe<foothold::footstep_plan_status_t>("FOOTSTEP_PLAN_STATUS", [this](const foothold::footstep_plan_status_t& msg, const Received&) {
     plan_status_by_request_[msg.request_utime] = msg;
     keep_newest(&plan_status_by_request_, 8);
+    news();
   });
   node_.subscribe<drc::footstep_plan_t>("FOOTSTEP_PLAN_RESPONSE", [this](const drc::footstep_plan_t& msg, const Received&) {
     require_size(msg.footsteps.size(), static_cast<std::size_t>(std::max(0, msg.num_steps)), "footsteps");
     plans_by_request_[msg.utime] = msg;
     keep_newest(&plans_by_request_, 8);
+    news();
   });
   node_.subscribe<foothold::operator_response_t>("OPERATOR_RESPONSE", [this](const foothold::operator_response_t& msg, const Received&) {
     require(msg.response == foothold::operator_response_t::RESPONSE_ACCEPT ||
@@ -134,8 +138,22 @@ int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W, Moment
   constexpr double kFreshCloud_s = 0.5;
   request.min_cloud_utime = cloud.fresh ? request.utime - s_to_utime(kFreshCloud_s) : 0;
   request.stance_frame = to_position_3d(stance_W);
+  request.purpose = foothold::segmentation_request_t::PURPOSE_ANSWER;
   node_.publish("SEGMENTATION_REQUEST", request);
   return request.request_id;
+}
+
+void LcmStack::prepare_segmentation(const Eigen::Isometry3d& stance_W) {
+  // A cloud that must be fresh at the request (stereo renders one per request) cannot be
+  // segmented ahead of it.
+  if (walking_.fresh) return;
+  foothold::segmentation_request_t request{};
+  request.utime = now_utime();
+  request.request_id = next_id_++;
+  request.source = walking_.source;
+  request.purpose = foothold::segmentation_request_t::PURPOSE_PREPARE;
+  request.stance_frame = to_position_3d(stance_W);
+  node_.publish("SEGMENTATION_REQUEST", request);
 }
 
 std::optional<foothold::planar_region_list_t> LcmStack::take_regions(int64_t request_id) {

@@ -4,6 +4,7 @@
 
 #include <foothold/operator_prompt_t.hpp>
 
+#include <functional>
 #include <map>
 
 #include "foothold/common/lcm_node.hpp"
@@ -29,6 +30,7 @@ class LcmStack : public Stack {
   int64_t prompt(const std::string& task_name, const std::string& message) override;
   std::optional<bool> prompt_answer(int64_t prompt_id) override;
   int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) override;
+  void prepare_segmentation(const Eigen::Isometry3d& stance_W) override;
   std::optional<foothold::planar_region_list_t> take_regions(int64_t request_id) override;
   void request_plan(const drc::footstep_plan_request_t& request) override;
   std::optional<PlanReply> take_plan(int64_t request_utime) override;
@@ -40,6 +42,10 @@ class LcmStack : public Stack {
 
   /// Re-sends the prompt still waiting for an answer (so a panel started late sees it).
   void republish_pending_prompt();
+  /// Called after each message a waiting task may be waiting for (a lift-off, regions, a
+  /// plan): ticking the tasks then, not at the next timer tick, takes the timer's period
+  /// (up to 20 ms per hop, three hops per re-plan) out of the re-plan latency.
+  void on_news(std::function<void()> fn) { on_news_ = std::move(fn); }
 
  private:
   LcmNode& node_;
@@ -53,6 +59,10 @@ class LcmStack : public Stack {
   std::map<int64_t, foothold::footstep_plan_status_t> plan_status_by_request_;
   std::map<int64_t, drc::footstep_plan_t> plans_by_request_;
   int64_t next_id_ = 1;
+  std::function<void()> on_news_;
+  void news() {
+    if (on_news_) on_news_();
+  }
 };
 
 }  // namespace foothold::task_executor

@@ -186,7 +186,7 @@ int main(int argc, char** argv) {
     });
 
     te::QueueState last_state = queue.state();
-    node.every(0.02, [&] {
+    auto tick = [&] {
       queue.tick(stack);
       if (queue.state() == te::QueueState::kFinished && last_state != te::QueueState::kFinished) {
         for (const auto* walk : walks) report_walk(*walk);
@@ -196,7 +196,9 @@ int main(int argc, char** argv) {
         node.publish("TASK_STATUS", to_status(queue.snapshot(), foothold::now_utime()));
         changed = false;
       }
-    });
+    };
+    node.every(0.02, tick);
+    stack.on_news(tick);
     node.every(0.5, [&] { node.publish("TASK_STATUS", to_status(queue.snapshot(), foothold::now_utime())); });
     node.every(1.0, [&] { stack.republish_pending_prompt(); });
 

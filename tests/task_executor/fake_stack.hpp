@@ -23,11 +23,13 @@ class FakeStack : public Stack {
     if (it == answers.end()) return std::nullopt;
     return it->second;
   }
-  int64_t request_segmentation(const Eigen::Isometry3d&, Moment moment) override {
+  int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) override {
     moments.push_back(moment);
+    requested.push_back(stance_W);
     ++segmentation_requests;
     return segmentation_requests;
   }
+  void prepare_segmentation(const Eigen::Isometry3d& stance_W) override { prepared.push_back(stance_W); }
   std::optional<foothold::planar_region_list_t> take_regions(int64_t id) override {
     auto it = regions_by_id.find(id);
     if (it == regions_by_id.end()) return std::nullopt;
@@ -51,6 +53,8 @@ class FakeStack : public Stack {
 
   std::optional<std::string> fall;
   std::vector<Moment> moments;  // of every segmentation request
+  std::vector<Eigen::Isometry3d> requested;  // stances of every request_segmentation
+  std::vector<Eigen::Isometry3d> prepared;   // stances of every prepare_segmentation
   std::vector<std::string> said, prompts;
   std::map<int64_t, bool> answers;
   int64_t segmentation_requests = 0;

@@ -154,6 +154,51 @@ TEST(ContinuousWalking, TheRegionAFootWasPlannedOnGoesWithTheNextRequest) {
   EXPECT_NEAR(second.back().seed_pose.translation.z, 0.125, 1e-9);
 }
 
+// Segmentation gets the stance of the next re-plan when a plan is committed, a step before
+// that re-plan asks for regions: exactly the stance it will ask them for.
+TEST(ContinuousWalking, EachCommitPreparesTheStanceOfTheNextLiftoff) {
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.regions_by_id[1] = flat_ground();
+  tick(task, stack);
+  EXPECT_TRUE(stack.prepared.empty()) << "nothing to prepare before a plan is committed";
+  stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 1u);
+  ASSERT_EQ(stack.prepared.size(), 1u);
+
+  // The left foot lifts off: the bridge expects it at 0.25 beside the right foot at 0.
+  drc::plan_status_t executing{};
+  executing.execution_status = drc::plan_status_t::EXECUTING;
+  stack.status = executing;
+  Stance expected = stance_at(0.0);
+  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
+  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
+  tick(task, stack);
+  ASSERT_EQ(stack.requested.size(), 2u);
+  EXPECT_TRUE(stack.requested[1].isApprox(stack.prepared[0], 1e-9))
+      << "prepared at " << stack.prepared[0].translation().transpose() << ", asked at "
+      << stack.requested[1].translation().transpose();
+  EXPECT_NEAR(stack.prepared[0].translation().x(), 0.125, 1e-9);
+
+  // Its re-plan leads with the right foot, to 0.5: the next lift-off's stance is prepared.
+  stack.regions_by_id[2] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 2u);
+  PlanReply second = two_step_plan(0.25, true);
+  second.plan.footsteps[0].pos = to_position_3d(make_isometry(0.5, -0.13, 0, 0, 0, 0.1));
+  stack.replies[stack.plan_requests[1].utime] = second;
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 2u);
+  ASSERT_EQ(stack.prepared.size(), 2u);
+  expected.right_W = make_isometry(0.5, -0.13, 0, 0, 0, 0.1);
+  EXPECT_TRUE(stack.prepared[1].isApprox(expected.frame_W(), 1e-9));
+  EXPECT_NEAR(yaw_of(stack.prepared[1].linear()), 0.05, 1e-6) << "the mean heading of the feet";
+}
+
 TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

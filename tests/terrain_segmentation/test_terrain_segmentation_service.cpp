@@ -84,6 +84,7 @@ class Service : public ::testing::Test {
     r.utime = 1;
     r.request_id = id;
     r.source = foothold::segmentation_request_t::SOURCE_LIDAR;
+    r.purpose = foothold::segmentation_request_t::PURPOSE_ANSWER;
     r.min_cloud_utime = min_cloud_utime;
     r.stance_frame.translation.x = 0.1;
     r.stance_frame.translation.y = 0.0;
@@ -93,6 +94,17 @@ class Service : public ::testing::Test {
     r.stance_frame.rotation.y = 0;
     r.stance_frame.rotation.z = std::sin(yaw_rad / 2);
     return r;
+  }
+
+  /// Publishes the course cloud until the service's unsolicited answer shows it is up.
+  void start_with_cloud(int64_t utime) {
+    const bot_core::pointcloud_t cloud = course_cloud(utime);
+    std::optional<foothold::planar_region_list_t> unsolicited;
+    for (int attempt = 0; attempt < 40 && !unsolicited; ++attempt) {
+      lcm_.publish("LIDAR_SWEEP_CLOUD", &cloud);
+      unsolicited = wait_for(0, 0.5);
+    }
+    ASSERT_TRUE(unsolicited) << "no TERRAIN_REGIONS after LIDAR_SWEEP_CLOUD";
   }
 
   lcm::LCM lcm_;
@@ -159,6 +171,71 @@ TEST_F(Service, SegmentsEveryCloudAndAnswersRequests) {
   const auto after_bad = wait_for(44, 10.0);
   ASSERT_TRUE(after_bad);
   EXPECT_EQ(after_bad->cloud_utime, 2000) << "the NaN cloud must not replace the last good one";
+}
+
+// A PREPARE request gets no answer; the answer request for its stance gets the regions
+// segmented then (they carry the prepared stance: 2 cm from the asked one, within
+// service.prepared_match_m), one for another stance a fresh segmentation for that stance.
+TEST_F(Service, AnswersAPreparedStanceWithTheRegionsSegmentedForIt) {
+  start_with_cloud(1000);
+  foothold::segmentation_request_t prepare = request(60, 0, 0.3);
+  prepare.purpose = foothold::segmentation_request_t::PURPOSE_PREPARE;
+  lcm_.publish("SEGMENTATION_REQUEST", &prepare);
+  EXPECT_FALSE(wait_for(60, 0.5)) << "a PREPARE request is not answered";
+
+  foothold::segmentation_request_t asked = request(61, 0, 0.3);
+  asked.stance_frame.translation.x += 0.02;
+  lcm_.publish("SEGMENTATION_REQUEST", &asked);
+  const auto answer = wait_for(61, 10.0);
+  ASSERT_TRUE(answer);
+  EXPECT_EQ(answer->cloud_utime, 1000);
+  EXPECT_NEAR(answer->stance_frame.translation.x, prepare.stance_frame.translation.x, 1e-9)
+      << "segmented again instead of answering with the prepared regions";
+  EXPECT_EQ(answer->n_regions, 3);
+
+  // The prepared regions answer one request only; the next is segmented for its own stance.
+  const foothold::segmentation_request_t again = request(62, 0, 0.3);
+  foothold::segmentation_request_t moved = again;
+  moved.stance_frame.translation.x += 0.02;
+  lcm_.publish("SEGMENTATION_REQUEST", &moved);
+  const auto fresh = wait_for(62, 10.0);
+  ASSERT_TRUE(fresh);
+  EXPECT_NEAR(fresh->stance_frame.translation.x, moved.stance_frame.translation.x, 1e-9);
+
+  // Prepared for one stance, asked for another 10 cm away: segmented for the one asked.
+  lcm_.publish("SEGMENTATION_REQUEST", &prepare);
+  foothold::segmentation_request_t far = request(63, 0, 0.3);
+  far.stance_frame.translation.x += 0.10;
+  lcm_.publish("SEGMENTATION_REQUEST", &far);
+  const auto elsewhere = wait_for(63, 10.0);
+  ASSERT_TRUE(elsewhere);
+  EXPECT_NEAR(elsewhere->stance_frame.translation.x, far.stance_frame.translation.x, 1e-9);
+
+  // A newer cloud after the PREPARE is segmented for it as well: the answer is for that cloud.
+  lcm_.publish("SEGMENTATION_REQUEST", &prepare);
+  const bot_core::pointcloud_t newer = course_cloud(2000);
+  std::optional<foothold::planar_region_list_t> unsolicited;
+  for (int attempt = 0; attempt < 20 && !unsolicited; ++attempt) {
+    lcm_.publish("LIDAR_SWEEP_CLOUD", &newer);
+    unsolicited = wait_for(0, 0.5);
+  }
+  ASSERT_TRUE(unsolicited);
+  foothold::segmentation_request_t after_cloud = asked;
+  after_cloud.request_id = 64;
+  lcm_.publish("SEGMENTATION_REQUEST", &after_cloud);
+  const auto newer_answer = wait_for(64, 10.0);
+  ASSERT_TRUE(newer_answer);
+  EXPECT_EQ(newer_answer->cloud_utime, 2000);
+  EXPECT_NEAR(newer_answer->stance_frame.translation.x, prepare.stance_frame.translation.x, 1e-9);
+
+  // A request with an unknown purpose is dropped with a log line; the service keeps going.
+  foothold::segmentation_request_t odd = request(65, 0, 0.0);
+  odd.purpose = 7;
+  lcm_.publish("SEGMENTATION_REQUEST", &odd);
+  EXPECT_FALSE(wait_for(65, 0.5));
+  const foothold::segmentation_request_t last = request(66, 0, 0.0);
+  lcm_.publish("SEGMENTATION_REQUEST", &last);
+  EXPECT_TRUE(wait_for(66, 10.0));
 }
 
 }  // namespace

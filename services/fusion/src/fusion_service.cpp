@@ -99,6 +99,8 @@ void FusionService::CameraReceived(const bot_core::images_t& msg) {
 
 void FusionService::RequestReceived(const foothold::segmentation_request_t& msg) {
   if (config_.publish_every_frame || msg.source == foothold::segmentation_request_t::SOURCE_LIDAR) return;
+  // A request to prepare is no request for a cloud: the answer request that follows asks for a fresh one.
+  if (msg.purpose == foothold::segmentation_request_t::PURPOSE_PREPARE) return;
   if (!fusion_.has_fused()) {
     log::warn("SEGMENTATION_REQUEST ", msg.request_id, ": nothing fused yet, no STEREO_FUSED_CLOUD");
     return;

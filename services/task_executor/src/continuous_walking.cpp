@@ -152,6 +152,12 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
     return;
   }
   stack.commit_plan(reply.plan);
+  // The next re-plan starts when this plan's first step lifts off, from the stance it then
+  // expects: that step where it will land, the other foot where it stands (the foot now in
+  // swing at its target). Segmentation can have those regions ready by then.
+  Stance next = event_.expected;
+  (reply.plan.footsteps[0].is_right_foot ? next.right_W : next.left_W) = to_isometry(reply.plan.footsteps[0].pos);
+  stack.prepare_segmentation(next.frame_W());
   footholds_.on_commit(reply.plan, event_.expected);
   record_.commit_utime = stack.now_utime();
   record_.n_steps = reply.plan.num_steps;

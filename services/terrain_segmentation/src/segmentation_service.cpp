@@ -1,5 +1,7 @@
 #include "foothold/terrain_segmentation/segmentation_service.hpp"
 
+#include <cmath>
+
 #include <foothold/common/geometry.hpp>
 #include <foothold/common/log.hpp>
 #include <foothold/common/pointcloud.hpp>
@@ -41,6 +43,11 @@ ServiceOptions service_options_from_config(const Config& config) {
     }
   }
   o.use_viewpoint = config.get<bool>("service.use_viewpoint", o.use_viewpoint);
+  o.prepared_match_m = config.get<double>("service.prepared_match_m", o.prepared_match_m);
+  if (!(o.prepared_match_m >= 0 && o.prepared_match_m <= 1.0)) config.fail("service.prepared_match_m", "must be in [0, 1] m");
+  const double match_deg = config.get<double>("service.prepared_match_deg", o.prepared_match_rad * 180 / M_PI);
+  if (!(match_deg >= 0 && match_deg <= 45)) config.fail("service.prepared_match_deg", "must be in [0, 45] deg");
+  o.prepared_match_rad = match_deg * M_PI / 180;
   return o;
 }
 
@@ -86,7 +93,10 @@ void SegmentationService::CloudReceived(ServiceOptions::Source source, const bot
   if (service_.segment_every_cloud) {
     SegmentAndPublish(stored, 0, X_WS_from_state_.value_or(Eigen::Isometry3d::Identity()));
   }
+  // A request waiting for this cloud goes first; a prepared stance then gets the cloud too
+  // (it is consumed by the request it was prepared for, so this is rarely both).
   AnswerPendingRequest();
+  Prepare();
 }
 
 void SegmentationService::StateReceived(const bot_core::robot_state_t& msg) {
@@ -111,6 +121,17 @@ void SegmentationService::RequestReceived(const foothold::segmentation_request_t
   const double q[4] = {msg.stance_frame.rotation.w, msg.stance_frame.rotation.x, msg.stance_frame.rotation.y,
                        msg.stance_frame.rotation.z};
   require_unit_quaternion(q, "stance_frame.rotation");
+  require_finite(&msg.stance_frame.translation.x, 1, "stance_frame.translation.x");
+  require_finite(&msg.stance_frame.translation.y, 1, "stance_frame.translation.y");
+  require_finite(&msg.stance_frame.translation.z, 1, "stance_frame.translation.z");
+  if (msg.purpose == foothold::segmentation_request_t::PURPOSE_PREPARE) {
+    prepare_ = msg;
+    prepared_.reset();
+    Prepare();
+    return;
+  }
+  require(msg.purpose == foothold::segmentation_request_t::PURPOSE_ANSWER,
+          "purpose " + std::to_string(msg.purpose) + " is not a PURPOSE_* value");
   if (pending_) log::warn(service_.request_channel, ": request ", pending_->request_id,
                           " superseded by ", msg.request_id, " before a cloud arrived");
   pending_ = msg;
@@ -139,11 +160,51 @@ void SegmentationService::AnswerPendingRequest() {
   if (!cloud || cloud->utime < pending_->min_cloud_utime) return;  // answered when one arrives
   const foothold::segmentation_request_t request = *pending_;
   pending_.reset();
+  // The prepared stance is spent either way: the next one comes with the next plan.
+  const foothold::planar_region_list_t* prepared = PreparedAnswer(request);
+  prepare_.reset();
+  if (prepared) {
+    foothold::planar_region_list_t answer = *prepared;
+    answer.request_id = request.request_id;
+    prepared_.reset();
+    node_.publish(service_.output_channel, answer);
+    log::debug("request ", request.request_id, ": answered with the regions prepared for it at ", answer.utime);
+    return;
+  }
+  prepared_.reset();
   SegmentAndPublish(*cloud, request.request_id, to_isometry(request.stance_frame));
+}
+
+void SegmentationService::Prepare() {
+  if (!prepare_) return;
+  const StoredCloud* cloud = LatestCloud(prepare_->source);
+  if (!cloud || cloud->utime < prepare_->min_cloud_utime) return;
+  if (prepared_ && prepared_->cloud == cloud && prepared_->regions.cloud_utime == cloud->utime) return;
+  const Eigen::Isometry3d X_WS = to_isometry(prepare_->stance_frame);
+  prepared_ = Prepared{cloud, X_WS, Segment(*cloud, X_WS)};
+}
+
+const foothold::planar_region_list_t* SegmentationService::PreparedAnswer(
+    const foothold::segmentation_request_t& request) const {
+  if (!prepared_) return nullptr;
+  const StoredCloud* cloud = LatestCloud(request.source);
+  if (prepared_->cloud != cloud || prepared_->regions.cloud_utime != cloud->utime) return nullptr;
+  const Eigen::Isometry3d X_WS = to_isometry(request.stance_frame);
+  const double moved_m = (X_WS.translation() - prepared_->X_WS.translation()).norm();
+  const double turned_rad = Eigen::AngleAxisd(X_WS.linear().transpose() * prepared_->X_WS.linear()).angle();
+  if (moved_m > service_.prepared_match_m || turned_rad > service_.prepared_match_rad) return nullptr;
+  return &prepared_->regions;
 }
 
 void SegmentationService::SegmentAndPublish(const StoredCloud& cloud, int64_t request_id,
                                             const Eigen::Isometry3d& X_WS) {
+  foothold::planar_region_list_t regions = Segment(cloud, X_WS);
+  regions.request_id = request_id;
+  node_.publish(service_.output_channel, regions);
+  log::debug("cloud ", cloud.utime, ": ", regions.n_regions, " regions (request ", request_id, ")");
+}
+
+foothold::planar_region_list_t SegmentationService::Segment(const StoredCloud& cloud, const Eigen::Isometry3d& X_WS) {
   SegmentationResult result;
   try {
     // World-frame clouds are gravity-aligned: up is +z.
@@ -154,10 +215,8 @@ void SegmentationService::SegmentAndPublish(const StoredCloud& cloud, int64_t re
     log::warn("cloud ", cloud.utime, ": ", e.what());
   }
   for (const std::string& note : result.notes) log::warn("cloud ", cloud.utime, ": ", note);
-  node_.publish(service_.output_channel,
-                to_region_list(result.regions, now_utime(), cloud.utime, request_id, X_WS));
-  log::debug("cloud ", cloud.utime, ": ", result.regions.size(), " regions in ", result.timing_ms.total,
-             " ms (request ", request_id, ")");
+  log::debug("cloud ", cloud.utime, ": ", result.regions.size(), " regions in ", result.timing_ms.total, " ms");
+  return to_region_list(result.regions, now_utime(), cloud.utime, 0, X_WS);
 }
 
 }  // namespace foothold::terrain_segmentation

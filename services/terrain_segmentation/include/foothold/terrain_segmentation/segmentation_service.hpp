@@ -4,6 +4,10 @@
 //        (foothold.segmentation_request_t)
 //   out: TERRAIN_REGIONS (foothold.planar_region_list_t): after every new cloud (request_id 0)
 //        when segment_every_cloud, and once per request, with its request_id.
+// A PREPARE request names the stance of an answer request expected soon (the continuous
+// walker knows it a step ahead): the latest cloud, and each newer one, is segmented for that
+// stance as it arrives, and the answer request then gets those regions at once instead of
+// waiting a whole segmentation. Same cloud, same stance, same regions: only earlier.
 #pragma once
 
 #include <foothold/common/config.hpp>
@@ -11,9 +15,12 @@
 
 #include <bot_core/pointcloud_t.hpp>
 #include <bot_core/robot_state_t.hpp>
+#include <foothold/planar_region_list_t.hpp>
 #include <foothold/segmentation_request_t.hpp>
 
 #include <Eigen/Geometry>
+
+#include <cmath>
 
 #include <cstdint>
 #include <optional>
@@ -40,6 +47,11 @@ struct ServiceOptions {
   /// or the robot a step further on since the cloud was taken, moves a point ~1 mm.
   Eigen::Vector3d sensor_in_pelvis_m = Eigen::Vector3d(0.14, 0.0, 0.73);
   bool use_viewpoint = true;  // false: polygons from orthogonal projection
+  /// How close an answer request's stance must be to a prepared one for the prepared
+  /// regions to answer it. The stance moves the crop and turns the rectangles: 3 cm and 3 deg
+  /// move a 2 m crop's edge by 3 cm, about what the robot's landing differs from its plan.
+  double prepared_match_m = 0.03;
+  double prepared_match_rad = 3.0 * M_PI / 180.0;
   std::string lcm_url;                        // empty: LCM_DEFAULT_URL
 };
 
@@ -64,7 +76,13 @@ class SegmentationService {
   /// Answers the pending request if a cloud new enough for it has arrived.
   void AnswerPendingRequest();
   void SegmentAndPublish(const StoredCloud& cloud, int64_t request_id, const Eigen::Isometry3d& X_WS);
+  foothold::planar_region_list_t Segment(const StoredCloud& cloud, const Eigen::Isometry3d& X_WS);
   const StoredCloud* LatestCloud(int8_t request_source) const;
+  /// Segments the latest cloud for the prepared stance unless that is done already.
+  void Prepare();
+  /// The prepared regions, when they answer `request` (same cloud as it would get, stance
+  /// within prepared_match_*).
+  const foothold::planar_region_list_t* PreparedAnswer(const foothold::segmentation_request_t& request) const;
 
   SegmentationOptions options_;
   ServiceOptions service_;
@@ -73,6 +91,13 @@ class SegmentationService {
   std::optional<Eigen::Isometry3d> X_WS_from_state_;  // pelvis position, heading only
   std::optional<Eigen::Vector3d> sensor_W_;          // from the latest robot state
   std::optional<foothold::segmentation_request_t> pending_;
+  std::optional<foothold::segmentation_request_t> prepare_;  // the stance an answer is expected for
+  struct Prepared {
+    const StoredCloud* cloud = nullptr;  // lidar_ or stereo_, as it was at cloud_utime
+    Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
+    foothold::planar_region_list_t regions;
+  };
+  std::optional<Prepared> prepared_;
 };
 
 }  // namespace foothold::terrain_segmentation
