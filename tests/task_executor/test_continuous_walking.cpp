@@ -199,6 +199,49 @@ TEST(ContinuousWalking, EachCommitPreparesTheStanceOfTheNextLiftoff) {
   EXPECT_NEAR(yaw_of(stack.prepared[1].linear()), 0.05, 1e-6) << "the mean heading of the feet";
 }
 
+// A re-plan that commits nothing leaves the robot on the queued plan: its next step's
+// stance is prepared all the same. A lift-off the queued plan does not explain (a plan sent
+// from elsewhere) ends the predictions.
+TEST(ContinuousWalking, AFailedReplanPreparesTheQueuedPlansNextStance) {
+  FakeStack stack;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.regions_by_id[1] = flat_ground();
+  tick(task, stack);
+  stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
+  tick(task, stack);
+  ASSERT_EQ(stack.prepared.size(), 1u);
+
+  drc::plan_status_t executing{};
+  executing.execution_status = drc::plan_status_t::EXECUTING;
+  stack.status = executing;
+  Stance expected = stance_at(0.0);
+  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
+  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
+  tick(task, stack);
+  stack.regions_by_id[2] = flat_ground();
+  tick(task, stack);
+  stack.replies[stack.plan_requests[1].utime] = two_step_plan(0.25, false);  // the wrong foot: rejected
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 1u);
+  ASSERT_EQ(stack.prepared.size(), 2u);
+  Stance after = expected;
+  after.right_W = make_isometry(0.5, -0.13, 0, 0, 0, 0);
+  EXPECT_TRUE(stack.prepared[1].isApprox(after.frame_W(), 1e-9))
+      << "prepared at " << stack.prepared[1].translation().transpose();
+
+  // The right foot lifts off toward a place the queued plan never had.
+  Stance elsewhere = expected;
+  elsewhere.right_W = make_isometry(0.45, -0.2, 0, 0, 0, 0);
+  stack.event = StanceEvent{stack.now, elsewhere, false, true, 1, 3.0};
+  tick(task, stack);
+  stack.regions_by_id[3] = foothold::planar_region_list_t{};  // and this re-plan fails too
+  tick(task, stack);
+  EXPECT_EQ(stack.prepared.size(), 2u) << "prepared a stance the robot is not walking to";
+}
+
 TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

@@ -97,6 +97,20 @@ void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
   record_.replan_id = ++replans_;
   record_.for_step_index = event.standing ? -1 : event.swing_step_index;
   record_.liftoff_utime = event.standing ? now : event.utime;
+  // Which step of the queued plan lifted off: the next one, if this is where it lands.
+  if (event.standing) {
+    queued_.clear();
+  } else if (queued_next_ < queued_.size()) {
+    const drc::footstep_t& step = queued_[queued_next_];
+    const Eigen::Isometry3d& landing_W = event.swing_is_right ? event.expected.right_W : event.expected.left_W;
+    const bool same = step.is_right_foot == event.swing_is_right &&
+                      (to_isometry(step.pos).translation() - landing_W.translation()).norm() < 0.01;
+    if (same) {
+      ++queued_next_;
+    } else {
+      queued_.clear();  // not the plan we know of (a plan from elsewhere, a stop): predict nothing
+    }
+  }
   record_.deadline_utime =
       event.standing ? now + s_to_utime(walking_.standing_deadline_s)
                      : event.utime + s_to_utime(event.swing_duration_s - walking_.commit_margin_s);
@@ -152,16 +166,23 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
     return;
   }
   stack.commit_plan(reply.plan);
-  // The next re-plan starts when this plan's first step lifts off, from the stance it then
-  // expects: that step where it will land, the other foot where it stands (the foot now in
-  // swing at its target). Segmentation can have those regions ready by then.
-  Stance next = event_.expected;
-  (reply.plan.footsteps[0].is_right_foot ? next.right_W : next.left_W) = to_isometry(reply.plan.footsteps[0].pos);
-  stack.prepare_segmentation(next.frame_W());
+  queued_ = reply.plan.footsteps;
+  queued_next_ = 0;
   footholds_.on_commit(reply.plan, event_.expected);
   record_.commit_utime = stack.now_utime();
   record_.n_steps = reply.plan.num_steps;
   finish_replan(stack, Outcome::OUTCOME_COMMITTED, "committed " + std::to_string(reply.plan.num_steps) + " steps");
+}
+
+void ContinuousWalkTask::prepare_next(Stack& stack) const {
+  if (queued_next_ >= queued_.size()) return;
+  // The next re-plan starts when the queued plan's next step lifts off, from the stance it
+  // then expects: that step where it will land, the other foot where it stands (the foot
+  // now in swing at its target). Segmentation can have those regions ready by then.
+  const drc::footstep_t& step = queued_[queued_next_];
+  Stance next = event_.expected;
+  (step.is_right_foot ? next.right_W : next.left_W) = to_isometry(step.pos);
+  stack.prepare_segmentation(next.frame_W());
 }
 
 void ContinuousWalkTask::finish_replan(Stack& stack, int8_t outcome, const std::string& detail) {
@@ -169,6 +190,8 @@ void ContinuousWalkTask::finish_replan(Stack& stack, int8_t outcome, const std::
   record_.outcome = outcome;
   record_.detail = detail;
   stack.publish_latency(record_);
+  // Committed or not, the robot walks on with the queued plan.
+  prepare_next(stack);
   if (outcome == Outcome::OUTCOME_MISSED_DEADLINE) ++missed_;
   if (outcome == Outcome::OUTCOME_COMMITTED) {
     consecutive_failures_ = 0;

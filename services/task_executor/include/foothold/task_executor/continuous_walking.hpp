@@ -49,6 +49,8 @@ class ContinuousWalkTask : public Task {
   void on_plan(Stack& stack, const PlanReply& reply);
   void finish_replan(Stack& stack, int8_t outcome, const std::string& detail);
   bool at_goal(const Stance& stance) const;
+  /// Tells segmentation the stance of the next lift-off, when the queued plan says it.
+  void prepare_next(Stack& stack) const;
 
   Eigen::Vector2d goal_xy_;
   double goal_tolerance_m_;
@@ -65,6 +67,9 @@ class ContinuousWalkTask : public Task {
   int64_t plan_request_utime_ = 0;
   foothold::replan_latency_t record_{};
   FootholdMemory footholds_;
+  // The plan the robot is walking (the last committed) and which of its steps lifts off next.
+  std::vector<drc::footstep_t> queued_;
+  std::size_t queued_next_ = 0;
   int replans_ = 0;
   int missed_ = 0;
   StageStats stats_;
