@@ -11,6 +11,14 @@
 namespace foothold::task_executor {
 namespace {
 
+// 0.5 s: a few frame periods at 15 Hz, much less than a step, so a render made for an
+// earlier re-plan is never taken for this one.
+constexpr double kFreshCloud_s = 0.5;
+// A cloud prepared for a fresh request has its newest frame at most this long before the
+// request is expected: within kFreshCloud_s even when the lift-off comes 0.1 s late, and
+// early enough for fusion to render (~50 ms) and segmentation to segment (~100 ms) first.
+constexpr double kPrepareLead_s = 0.4;
+
 // Answers nobody asked for are kept only briefly: bound the maps.
 template <class Map>
 void keep_newest(Map* map, std::size_t limit) {
@@ -133,9 +141,6 @@ int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W, Moment
   request.utime = now_utime();
   request.request_id = next_id_++;
   request.source = cloud.source;
-  // 0.5 s: a few frame periods at 15 Hz, much less than a step, so a render made for an
-  // earlier re-plan is never taken for this one.
-  constexpr double kFreshCloud_s = 0.5;
   request.min_cloud_utime = cloud.fresh ? request.utime - s_to_utime(kFreshCloud_s) : 0;
   request.stance_frame = to_position_3d(stance_W);
   request.purpose = foothold::segmentation_request_t::PURPOSE_ANSWER;
@@ -143,11 +148,13 @@ int64_t LcmStack::request_segmentation(const Eigen::Isometry3d& stance_W, Moment
   return request.request_id;
 }
 
-void LcmStack::prepare_segmentation(const Eigen::Isometry3d& stance_W) {
-  // A cloud that must be fresh at the request (stereo renders one per request) cannot be
-  // segmented ahead of it.
-  if (walking_.fresh) return;
+void LcmStack::prepare_segmentation(const Eigen::Isometry3d& stance_W, int64_t request_utime) {
   foothold::segmentation_request_t request{};
+  if (walking_.fresh) {
+    // Fresh clouds (stereo, rendered on request) can be prepared only close to the request.
+    if (request_utime <= 0) return;
+    request.min_cloud_utime = request_utime - s_to_utime(kPrepareLead_s);
+  }
   request.utime = now_utime();
   request.request_id = next_id_++;
   request.source = walking_.source;

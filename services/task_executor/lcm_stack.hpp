@@ -30,7 +30,7 @@ class LcmStack : public Stack {
   int64_t prompt(const std::string& task_name, const std::string& message) override;
   std::optional<bool> prompt_answer(int64_t prompt_id) override;
   int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) override;
-  void prepare_segmentation(const Eigen::Isometry3d& stance_W) override;
+  void prepare_segmentation(const Eigen::Isometry3d& stance_W, int64_t request_utime) override;
   std::optional<foothold::planar_region_list_t> take_regions(int64_t request_id) override;
   void request_plan(const drc::footstep_plan_request_t& request) override;
   std::optional<PlanReply> take_plan(int64_t request_utime) override;

@@ -29,7 +29,10 @@ class FakeStack : public Stack {
     ++segmentation_requests;
     return segmentation_requests;
   }
-  void prepare_segmentation(const Eigen::Isometry3d& stance_W) override { prepared.push_back(stance_W); }
+  void prepare_segmentation(const Eigen::Isometry3d& stance_W, int64_t request_utime) override {
+    prepared.push_back(stance_W);
+    prepared_for_utime.push_back(request_utime);
+  }
   std::optional<foothold::planar_region_list_t> take_regions(int64_t id) override {
     auto it = regions_by_id.find(id);
     if (it == regions_by_id.end()) return std::nullopt;
@@ -55,6 +58,7 @@ class FakeStack : public Stack {
   std::vector<Moment> moments;  // of every segmentation request
   std::vector<Eigen::Isometry3d> requested;  // stances of every request_segmentation
   std::vector<Eigen::Isometry3d> prepared;   // stances of every prepare_segmentation
+  std::vector<int64_t> prepared_for_utime;    // and when each expected its request
   std::vector<std::string> said, prompts;
   std::map<int64_t, bool> answers;
   int64_t segmentation_requests = 0;

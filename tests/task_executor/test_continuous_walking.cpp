@@ -197,6 +197,17 @@ TEST(ContinuousWalking, EachCommitPreparesTheStanceOfTheNextLiftoff) {
   expected.right_W = make_isometry(0.5, -0.13, 0, 0, 0, 0.1);
   EXPECT_TRUE(stack.prepared[1].isApprox(expected.frame_W(), 1e-9));
   EXPECT_NEAR(yaw_of(stack.prepared[1].linear()), 0.05, 1e-6) << "the mean heading of the feet";
+  EXPECT_EQ(stack.prepared_for_utime[1], 0) << "one lift-off says nothing about the step period";
+
+  // The right foot lifts off 0.8 s after the left: the next lift-off is expected 0.8 s on.
+  const int64_t left_liftoff = stack.event->utime;
+  stack.now = left_liftoff + 800'000;
+  stack.event = StanceEvent{stack.now, expected, false, true, 1, 0.6};
+  tick(task, stack);
+  stack.regions_by_id[3] = foothold::planar_region_list_t{};  // this re-plan fails
+  tick(task, stack);
+  ASSERT_EQ(stack.prepared.size(), 3u);
+  EXPECT_EQ(stack.prepared_for_utime[2], left_liftoff + 1'600'000);
 }
 
 // A re-plan that commits nothing leaves the robot on the queued plan: its next step's

@@ -228,6 +228,22 @@ TEST_F(Service, AnswersAPreparedStanceWithTheRegionsSegmentedForIt) {
   EXPECT_EQ(newer_answer->cloud_utime, 2000);
   EXPECT_NEAR(newer_answer->stance_frame.translation.x, prepare.stance_frame.translation.x, 1e-9);
 
+  // Prepared regions of a cloud older than the request wants do not answer it: it waits.
+  lcm_.publish("SEGMENTATION_REQUEST", &prepare);
+  foothold::segmentation_request_t wants_newer = asked;
+  wants_newer.request_id = 67;
+  wants_newer.min_cloud_utime = 2500;
+  lcm_.publish("SEGMENTATION_REQUEST", &wants_newer);
+  EXPECT_FALSE(wait_for(67, 0.5)) << "answered with a cloud older than min_cloud_utime";
+  const bot_core::pointcloud_t newest = course_cloud(3000);
+  std::optional<foothold::planar_region_list_t> waited;
+  for (int attempt = 0; attempt < 20 && !waited; ++attempt) {
+    lcm_.publish("LIDAR_SWEEP_CLOUD", &newest);
+    waited = wait_for(67, 0.5);
+  }
+  ASSERT_TRUE(waited);
+  EXPECT_EQ(waited->cloud_utime, 3000);
+
   // A request with an unknown purpose is dropped with a log line; the service keeps going.
   foothold::segmentation_request_t odd = request(65, 0, 0.0);
   odd.purpose = 7;

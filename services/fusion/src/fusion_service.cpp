@@ -1,5 +1,9 @@
 #include "foothold/fusion/fusion_service.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <string>
 
@@ -59,6 +63,16 @@ FusionService::FusionService(const FusionConfig& config, const std::string& lcm_
   node_.subscribe<bot_core::pointcloud_t>(
       "LIDAR_SWEEP_CLOUD", [this](const bot_core::pointcloud_t& msg, const Received&) { SweepReceived(msg); },
       sweep_options);
+  octomap_thread_ = std::thread([this] { InsertSweeps(); });
+}
+
+FusionService::~FusionService() {
+  {
+    std::lock_guard<std::mutex> lock(sweep_mutex_);
+    stopping_ = true;
+  }
+  sweep_ready_.notify_one();
+  if (octomap_thread_.joinable()) octomap_thread_.join();
 }
 
 int FusionService::run() {
@@ -92,6 +106,13 @@ void FusionService::CameraReceived(const bot_core::images_t& msg) {
   const FrameOutcome outcome = fusion_.process_disparity(disparity_, X_WC, name, config_.publish_every_frame);
   if (!outcome.fused) return;
   last_fused_utime_ = msg.utime;
+  ++frames_fused_;
+  if (render_from_utime_ > 0 && msg.utime >= render_from_utime_) {
+    // The first frame as new as a prepared request wants: render for it now.
+    render_from_utime_ = 0;
+    fusion_.render(fusion_.last_X_WC());
+    Publish(last_fused_utime_);
+  }
   log::debug(name, ": integrate ", outcome.integrate.ms, " ms (", outcome.integrate.blocks_integrated,
              " blocks), raycast ", outcome.raycast.ms, " ms");
   if (config_.publish_every_frame) Publish(msg.utime);
@@ -99,8 +120,15 @@ void FusionService::CameraReceived(const bot_core::images_t& msg) {
 
 void FusionService::RequestReceived(const foothold::segmentation_request_t& msg) {
   if (config_.publish_every_frame || msg.source == foothold::segmentation_request_t::SOURCE_LIDAR) return;
-  // A request to prepare is no request for a cloud: the answer request that follows asks for a fresh one.
-  if (msg.purpose == foothold::segmentation_request_t::PURPOSE_PREPARE) return;
+  if (msg.purpose == foothold::segmentation_request_t::PURPOSE_PREPARE) {
+    // Rendered once a frame is that new, so segmentation can prepare from it before the
+    // answer request comes. Without a time there is nothing to render ahead for.
+    if (msg.min_cloud_utime > 0) render_from_utime_ = msg.min_cloud_utime;
+    return;
+  }
+  // The cloud rendered for the request's PREPARE, when new enough, serves it.
+  if (msg.min_cloud_utime > 0 && last_published_utime_ >= msg.min_cloud_utime) return;
+  render_from_utime_ = 0;
   if (!fusion_.has_fused()) {
     log::warn("SEGMENTATION_REQUEST ", msg.request_id, ": nothing fused yet, no STEREO_FUSED_CLOUD");
     return;
@@ -110,17 +138,39 @@ void FusionService::RequestReceived(const foothold::segmentation_request_t& msg)
 }
 
 void FusionService::SweepReceived(const bot_core::pointcloud_t& msg) {
-  cloud_ = from_lcm(msg);
+  PointCloud cloud = from_lcm(msg);
   // The sweep is already in world; the rays start at the head (the spindle is a few cm away).
   const auto X_WP = poses_.at(msg.utime, 1.0);
   require(X_WP.has_value(), "no POSE_BODY within 1 s of the sweep: sensor origin unknown");
-  const Eigen::Vector3d origin_W = (*X_WP * config_.X_PH).translation();
-  const double ms = octomap_.insert_sweep(cloud_.points, origin_W);
-  log::debug("LIDAR_SWEEP_CLOUD: ", cloud_.size(), " points into the OctoMap in ", ms, " ms, ", octomap_.leaf_count(),
-             " leaves");
+  {
+    std::lock_guard<std::mutex> lock(sweep_mutex_);
+    if (next_sweep_) log::warn("LIDAR_SWEEP_CLOUD: the OctoMap is behind; a waiting sweep is replaced by a newer one");
+    next_sweep_ = Sweep{std::move(cloud.points), (*X_WP * config_.X_PH).translation()};
+  }
+  sweep_ready_.notify_one();
+}
+
+void FusionService::InsertSweeps() {
+  // Below the frame path: on two cores an insert must not delay a frame or a request.
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  for (;;) {
+    Sweep sweep;
+    {
+      std::unique_lock<std::mutex> lock(sweep_mutex_);
+      sweep_ready_.wait(lock, [this] { return stopping_ || next_sweep_.has_value(); });
+      if (stopping_) return;
+      sweep = std::move(*next_sweep_);
+      next_sweep_.reset();
+    }
+    const double ms = octomap_.insert_sweep(sweep.points_W, sweep.origin_W);
+    ++sweeps_inserted_;
+    log::debug("LIDAR_SWEEP_CLOUD: ", sweep.points_W.size(), " points into the OctoMap in ", ms, " ms, ",
+               octomap_.leaf_count(), " leaves");
+  }
 }
 
 void FusionService::Publish(int64_t utime) {
+  last_published_utime_ = utime;
   depth_m_to_mm(fusion_.fused_depth_m(), &depth_mm_);
   fused_msg_.utime = utime;
   fused_msg_.n_images = 1;

@@ -100,6 +100,7 @@ void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
   // Which step of the queued plan lifted off: the next one, if this is where it lands.
   if (event.standing) {
     queued_.clear();
+    last_liftoff_utime_ = step_period_us_ = 0;
   } else if (queued_next_ < queued_.size()) {
     const drc::footstep_t& step = queued_[queued_next_];
     const Eigen::Isometry3d& landing_W = event.swing_is_right ? event.expected.right_W : event.expected.left_W;
@@ -107,8 +108,11 @@ void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
                       (to_isometry(step.pos).translation() - landing_W.translation()).norm() < 0.01;
     if (same) {
       ++queued_next_;
+      step_period_us_ = last_liftoff_utime_ > 0 ? event.utime - last_liftoff_utime_ : 0;
+      last_liftoff_utime_ = event.utime;
     } else {
       queued_.clear();  // not the plan we know of (a plan from elsewhere, a stop): predict nothing
+      last_liftoff_utime_ = step_period_us_ = 0;
     }
   }
   record_.deadline_utime =
@@ -182,7 +186,7 @@ void ContinuousWalkTask::prepare_next(Stack& stack) const {
   const drc::footstep_t& step = queued_[queued_next_];
   Stance next = event_.expected;
   (step.is_right_foot ? next.right_W : next.left_W) = to_isometry(step.pos);
-  stack.prepare_segmentation(next.frame_W());
+  stack.prepare_segmentation(next.frame_W(), step_period_us_ > 0 ? event_.utime + step_period_us_ : 0);
 }
 
 void ContinuousWalkTask::finish_replan(Stack& stack, int8_t outcome, const std::string& detail) {

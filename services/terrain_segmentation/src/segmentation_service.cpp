@@ -189,6 +189,7 @@ const foothold::planar_region_list_t* SegmentationService::PreparedAnswer(
   if (!prepared_) return nullptr;
   const StoredCloud* cloud = LatestCloud(request.source);
   if (prepared_->cloud != cloud || prepared_->regions.cloud_utime != cloud->utime) return nullptr;
+  if (cloud->utime < request.min_cloud_utime) return nullptr;
   const Eigen::Isometry3d X_WS = to_isometry(request.stance_frame);
   const double moved_m = (X_WS.translation() - prepared_->X_WS.translation()).norm();
   const double turned_rad = Eigen::AngleAxisd(X_WS.linear().transpose() * prepared_->X_WS.linear()).angle();

@@ -4,9 +4,12 @@
 //   POSE_BODY          bot_core.pose_t, pelvis P in world; camera X_WC = X_WP X_PH X_HC,
 //                      interpolated to the image utime
 //   SEGMENTATION_REQUEST  foothold.segmentation_request_t: publish now (service.publish:
-//                      on_request) from the last camera pose
+//                      on_request) from the last camera pose, unless the last cloud is as
+//                      new as the request wants; a PREPARE: publish once a frame that new
+//                      is fused
 //   LIDAR_SWEEP_CLOUD  bot_core.pointcloud_t, world frame -> the OctoMap (sensor origin: the
-//                      head at the cloud's utime)
+//                      head at the cloud's utime), on a thread of its own: an insert takes
+//                      0.2-2 s, which on the LCM thread stalled frames and requests as long
 // Publishes CAMERA_FUSED (images_t, one DEPTH_MM_ZIPPED image, uint16 mm, the image's utime)
 // and STEREO_FUSED_CLOUD (pointcloud_t, frame "local" = world).
 #pragma once
@@ -19,8 +22,13 @@
 #include <bot_core/pose_t.hpp>
 #include <foothold/segmentation_request_t.hpp>
 
+#include <atomic>
+#include <condition_variable>
 #include <deque>
+#include <mutex>
 #include <optional>
+#include <thread>
+#include <vector>
 
 #include <foothold/common/lcm_node.hpp>
 #include <foothold/common/pointcloud.hpp>
@@ -50,8 +58,15 @@ class PoseHistory {
 class FusionService {
  public:
   explicit FusionService(const FusionConfig& config, const std::string& lcm_url = "");
+  ~FusionService();
+  FusionService(const FusionService&) = delete;
+  FusionService& operator=(const FusionService&) = delete;
   int run();
   LcmNode& node() { return node_; }
+  /// Camera frames fused so far.
+  std::size_t frames_fused() const { return frames_fused_; }
+  /// LIDAR sweeps the OctoMap thread has inserted so far.
+  std::size_t sweeps_inserted() const { return sweeps_inserted_; }
 
  private:
   void PoseReceived(const bot_core::pose_t& msg);
@@ -59,6 +74,9 @@ class FusionService {
   void RequestReceived(const foothold::segmentation_request_t& msg);
   void SweepReceived(const bot_core::pointcloud_t& msg);
   void Publish(int64_t utime);
+  /// The OctoMap thread: inserts the newest sweep handed over, one at a time (a sweep that
+  /// arrives while another is inserted replaces any still waiting).
+  void InsertSweeps();
 
   FusionConfig config_;
   LcmNode node_;
@@ -67,9 +85,22 @@ class FusionService {
   PoseHistory poses_;
   cv::Mat disparity_;
   cv::Mat depth_mm_;
+  struct Sweep {
+    std::vector<Eigen::Vector3f> points_W;
+    Eigen::Vector3d origin_W;
+  };
+  std::mutex sweep_mutex_;
+  std::condition_variable sweep_ready_;
+  std::optional<Sweep> next_sweep_;  // guarded by sweep_mutex_
+  bool stopping_ = false;            // guarded by sweep_mutex_
+  std::atomic<std::size_t> sweeps_inserted_{0};
+  std::thread octomap_thread_;       // the only user of octomap_; declared last: starts after the rest
   PointCloud cloud_;
   bot_core::images_t fused_msg_;
   int64_t last_fused_utime_ = 0;
+  std::size_t frames_fused_ = 0;
+  int64_t last_published_utime_ = 0;  // STEREO_FUSED_CLOUD's utime (its newest frame's)
+  int64_t render_from_utime_ = 0;     // a PREPARE's: render after fusing a frame this new (0: none)
   int32_t cloud_seq_ = 0;
 };
 

@@ -70,6 +70,9 @@ class ContinuousWalkTask : public Task {
   // The plan the robot is walking (the last committed) and which of its steps lifts off next.
   std::vector<drc::footstep_t> queued_;
   std::size_t queued_next_ = 0;
+  // Lift-off to lift-off of consecutive queued steps (0: not seen yet), to expect the next.
+  int64_t last_liftoff_utime_ = 0;
+  int64_t step_period_us_ = 0;
   int replans_ = 0;
   int missed_ = 0;
   StageStats stats_;

@@ -61,8 +61,9 @@ class Stack {
   /// Asks segmentation to segment the latest cloud now; returns the request id.
   virtual int64_t request_segmentation(const Eigen::Isometry3d& stance_W, Moment moment) = 0;
   /// Tells segmentation the stance of the next walking request, known a step ahead, so that
-  /// its regions are ready when it comes (no answer).
-  virtual void prepare_segmentation(const Eigen::Isometry3d& stance_W) = 0;
+  /// its regions are ready when it comes (no answer). request_utime: when that request is
+  /// expected (0: not known), for clouds that must be fresh at the request.
+  virtual void prepare_segmentation(const Eigen::Isometry3d& stance_W, int64_t request_utime) = 0;
   /// The regions answering that request, once (subsequent calls return nothing).
   virtual std::optional<foothold::planar_region_list_t> take_regions(int64_t request_id) = 0;
 
