@@ -23,7 +23,9 @@ target_link_libraries(footstep-planner PRIVATE foothold_footstep_planner foothol
 
 add_executable(footstep-planner-bench bench.cpp)
 target_link_libraries(footstep-planner-bench PRIVATE foothold_footstep_planner)
-target_compile_definitions(footstep-planner-bench PRIVATE FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+target_compile_definitions(footstep-planner-bench PRIVATE FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FOOTHOLD_WALK_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/footstep_planner/data/walk_lidar"
+  FOOTHOLD_PLANNER_CONFIG="${CMAKE_SOURCE_DIR}/config/footstep_planner.yaml")
 
 # Reference solvers (issue 6 (a) and (c)): Bonmin on the full mixed-integer model and the
 # Ipopt refinement, in their own library so the fast path links neither.

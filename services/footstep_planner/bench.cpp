@@ -1,8 +1,13 @@
 // footstep-planner-bench: solve times of the fast path on the benchmark problems.
 // Prints one line per problem: status, steps, cost, gap, nodes and solve-time p50 / p95
 // over repeated solves (each solve is independent, so the figures include preprocessing).
-// usage: footstep-planner-bench [repeats] [data dir] [name filter] [lens|rounded]
+// Then requests recorded in a DRC LIDAR walk (tests/footstep_planner/data/walk_lidar),
+// planned as the service plans them (config/footstep_planner.yaml, its deadline) and once
+// with a long deadline, to show the nodes that proving takes.
+// usage: footstep-planner-bench [repeats] [data dir] [name filter] [lens|rounded] [deadline_s]
+#include "foothold/common/config.hpp"
 #include "foothold/footstep_planner/io.hpp"
+#include "foothold/footstep_planner/params_config.hpp"
 #include "foothold/footstep_planner/planner.hpp"
 #include "foothold/footstep_planner/scenes.hpp"
 
@@ -11,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -76,7 +82,8 @@ int main(int argc, char** argv) {
   PlannerParams params;
   // "rounded": the rounded-box reach model instead of the lens (see README).
   params.rounded_reach = argc > 4 && std::string(argv[4]) == "rounded";
-  params.timeout_s = 1.0;
+  // A longer deadline than the 1 s default shows how many nodes proving takes.
+  params.timeout_s = argc > 5 ? std::atof(argv[5]) : 1.0;
   std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
               "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
   using scenes::Named;
@@ -110,6 +117,28 @@ int main(int argc, char** argv) {
     p.start_right = *file.start_right;
     p.goal = *file.goal;
     print(set, p.regions.size(), measure(p, ihmc, std::max(1, repeats / 10)));
+  }
+
+  PlannerParams walk = params_from_config(foothold::Config::load(FOOTHOLD_PLANNER_CONFIG));
+  walk.max_steps = 6;  // what the executor asked for in every request of the walk
+  PlannerParams walk_long = walk;
+  walk_long.timeout_s = 10.0;
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "LIDAR walk request (6 steps)", "regs", "status",
+              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
+  std::vector<std::filesystem::path> requests;
+  for (const auto& entry : std::filesystem::directory_iterator(FOOTHOLD_WALK_DATA_DIR))
+    if (entry.is_directory()) requests.push_back(entry.path());
+  std::sort(requests.begin(), requests.end());
+  for (const auto& dir : requests) {
+    const std::string name = dir.filename().string();
+    if (!only.empty() && only != "walk" && name.find(only) == std::string::npos) continue;
+    Problem p;
+    p.regions = read_regions((dir / "regions.json").string(), walk.nominal_width_m).regions;
+    read_start((dir / "start.json").string(), &p.start_left, &p.start_right, &p.first_foot);
+    p.goal = read_goal((dir / "goal.json").string());
+    const std::string deadline = name + ", " + std::to_string(static_cast<int>(1e3 * walk.timeout_s + 0.5)) + " ms";
+    print(deadline.c_str(), p.regions.size(), measure(p, walk, repeats));
+    print("  to prove (10 s deadline)", p.regions.size(), measure(p, walk_long, 1));
   }
   return 0;
 }

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     Problem problem;
     problem.regions = file.regions;
     if (args.has("--start")) {
-      read_start(*args.get("--start"), &problem.start_left, &problem.start_right);
+      read_start(*args.get("--start"), &problem.start_left, &problem.start_right, &problem.first_foot);
     } else {
       require(file.start_left.has_value(), *args.get("--regions") + ": start: missing (and no --start given)");
       problem.start_left = *file.start_left;

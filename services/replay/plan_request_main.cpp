@@ -120,8 +120,12 @@ int main(int argc, char** argv) {
     }
     regions << "\n]}\n";
     write_file(dir / "regions.json", regions.str());
+    // The foot that must move first (the other one is in swing when the request was made).
+    const std::string first_foot =
+        problem.first_foot ? std::string(",\"first_foot\":\"") + (*problem.first_foot == fp::Foot::kLeft ? "left" : "right") + "\""
+                           : std::string();
     write_file(dir / "start.json", "{\"left\":" + foot_json(problem.start_left) +
-                                       ",\"right\":" + foot_json(problem.start_right) + "}\n");
+                                       ",\"right\":" + foot_json(problem.start_right) + first_foot + "}\n");
     std::ostringstream goal;
     goal << std::setprecision(9) << "{\"position\":" << xyz(problem.goal.p_W) << ",\"yaw\":" << problem.goal.yaw_rad
          << "}\n";

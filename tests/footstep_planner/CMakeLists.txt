@@ -10,3 +10,4 @@ foothold_add_gtest(test_footstep_planner_bonmin SOURCES test_bonmin.cpp LIBS foo
 add_dependencies(test_footstep_planner_bonmin footstep-planner)
 foothold_add_gtest(test_footstep_planner_margins SOURCES test_margins.cpp LIBS foothold_footstep_planner TIMEOUT 60)
 foothold_add_gtest(test_footstep_planner_swing SOURCES test_swing_profile.cpp LIBS foothold_footstep_planner_lcm TIMEOUT 60)
+foothold_add_gtest(test_footstep_planner_walk SOURCES test_walk_requests.cpp LIBS foothold_footstep_planner TIMEOUT 60)

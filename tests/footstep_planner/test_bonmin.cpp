@@ -104,6 +104,38 @@ TEST(Bonmin, UpperBoundProvesTheFastPlanNearOptimal) {
   EXPECT_NEAR(above.cost, fast.cost, 1e-3 * fast.cost);
 }
 
+// A goal past a region's end, off every region (the live walk's carrot beyond a ramp): the
+// fast path bounds the last two feet by the goal cost they have at best on the regions they
+// may use, from the sole's least support along each edge over each yaw piece. Here the way
+// on is a strip 0.2 m wide (a sole of 0.15 fits only nearly along it) whose end is cut at
+// 45°, so a bound that took too much support would leave no foothold on it at all, and one
+// that took too little would not close. Bonmin, which knows nothing of that bound, must find
+// the same optimum.
+TEST(Bonmin, GoalPastARegionsEndSameOptimumAsFastPath) {
+  Problem p;
+  p.regions.push_back(scenes::rectangle(0, {-0.1, 0.0, 0.0}, 0.8, 1.0));
+  RegionInput strip;
+  strip.id = 1;
+  for (const auto& v : {Eigen::Vector3d(0.3, -0.1, 0), Eigen::Vector3d(1.0, -0.1, 0), Eigen::Vector3d(1.2, 0.1, 0),
+                        Eigen::Vector3d(0.3, 0.1, 0)})
+    strip.polygon_W.push_back(v);
+  p.regions.push_back(strip);
+  scenes::stand_at_origin(&p);
+  p.goal.p_W = Eigen::Vector3d(1.3, 0.0, 0.0);
+  p.goal.yaw_rad = 0.0;
+  const PlannerParams params = small_params(4);
+  const Plan fast = plan_footsteps(p, params);
+  const Plan bonmin = plan_footsteps_bonmin(p, params, bonmin_options());
+  ASSERT_EQ(fast.status, PlanStatus::kOptimal) << fast.message;
+  ASSERT_EQ(bonmin.status, PlanStatus::kOptimal) << bonmin.message;
+  EXPECT_NEAR(bonmin.cost, fast.cost, 1e-3 * fast.cost);
+  EXPECT_GT(fast.cost, 10.0);  // the goal is out of reach: the goal terms dominate
+  EXPECT_EQ(independent_check(p, params, fast.steps), "");
+  bool on_strip = false;
+  for (const PlannedStep& st : fast.steps) on_strip = on_strip || st.region_id == 1;
+  EXPECT_TRUE(on_strip);  // the strip leads nearer the goal: the optimum uses it
+}
+
 TEST(Bonmin, FirstFootIsHonoured) {
   Problem p = scenes::flat(0.8, 0.0, 0.0);
   p.first_foot = Foot::kRight;

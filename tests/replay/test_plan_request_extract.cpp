@@ -27,7 +27,7 @@ using foothold::testing::rectangle_region;
 using foothold::testing::stance_foot;
 
 // A stance at x_m on the floor, a 12 cm step up at 0.6 m, the goal on it.
-drc::footstep_plan_request_t request(int64_t utime, double x_m) {
+drc::footstep_plan_request_t request(int64_t utime, double x_m, int8_t leading_foot) {
   drc::footstep_plan_request_t req{};
   req.utime = utime;
   req.iris_regions = {rectangle_region(-0.5, 0.6, -0.6, 0.6, 0.0), rectangle_region(0.6, 2.0, -0.6, 0.6, 0.12)};
@@ -36,7 +36,7 @@ drc::footstep_plan_request_t request(int64_t utime, double x_m) {
   req.num_existing_steps = 2;
   req.goal_pos = to_position_3d(make_isometry(1.2, 0, 0.12, 0, 0, 0));
   req.params.max_num_steps = 8;
-  req.params.leading_foot = drc::footstep_plan_params_t::LEAD_AUTO;
+  req.params.leading_foot = leading_foot;
   return req;
 }
 
@@ -63,8 +63,9 @@ class PlanRequestExtract : public ::testing::Test {
     answer.footsteps = {stance_foot(0.25, -0.13, 0.0, true)};
     answer.num_steps = 1;
     answer.iris_region_assignments = {0};
-    writer.write("FOOTSTEP_PLAN_REQUEST", t0, request(1001, 0.0));
-    writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, request(2002, 0.3));
+    writer.write("FOOTSTEP_PLAN_REQUEST", t0, request(1001, 0.0, drc::footstep_plan_params_t::LEAD_AUTO));
+    // A re-plan at lift-off: the right foot swings, the plan must start with the left.
+    writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, request(2002, 0.3, drc::footstep_plan_params_t::LEAD_LEFT));
     writer.write("FOOTSTEP_PLAN_RESPONSE", t0 + 4'100'000, answer);
   }
 
@@ -82,6 +83,7 @@ TEST_F(PlanRequestExtract, TheRequestAskedForReplansOffline) {
   const auto start = nlohmann::json::parse(slurp(out / "start.json"));
   EXPECT_NEAR(start["left"][0].get<double>(), 0.3, 1e-9) << "not the second request's stance";
   EXPECT_NEAR(start["right"][1].get<double>(), -0.13, 1e-9);
+  EXPECT_EQ(start.value("first_foot", ""), "left") << "the re-plan's first foot is lost";
   const auto regions = nlohmann::json::parse(slurp(out / "regions.json"))["regions"];
   ASSERT_EQ(regions.size(), 2u);
   EXPECT_NEAR(-regions[1]["plane"][3].get<double>() / regions[1]["plane"][2].get<double>(), 0.12, 1e-9);

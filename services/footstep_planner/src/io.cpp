@@ -126,13 +126,19 @@ RegionsFile read_regions(const std::string& path, double nominal_width_m) {
   return out;
 }
 
-void read_start(const std::string& path, FootPose* left, FootPose* right) {
+void read_start(const std::string& path, FootPose* left, FootPose* right, std::optional<Foot>* first_foot) {
   const json doc = load(path);
   for (const char* side : {"left", "right"}) {
     const auto v = numbers(path, member(path, doc, "(root)", side), side, 4);
     FootPose& f = std::string(side) == "left" ? *left : *right;
     f.p_W = Eigen::Vector3d(v[0], v[1], v[2]);
     f.yaw_rad = v[3];
+  }
+  if (first_foot && doc.is_object() && doc.contains("first_foot")) {
+    const json& v = doc["first_foot"];
+    if (!v.is_string() || (v != "left" && v != "right"))
+      throw InvalidInput(path + ": first_foot: expected \"left\" or \"right\"");
+    *first_foot = v == "left" ? Foot::kLeft : Foot::kRight;
   }
 }
 

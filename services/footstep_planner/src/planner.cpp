@@ -24,6 +24,8 @@
 // arc over every sector a child may pick; reach uses the same (c, s), plus the reach set's
 // support over the yaw interval. Every child's feasible set lies inside its parent's, so
 // the QP optimum (and, before convergence, the QP's dual bound) is a valid lower bound.
+// Beside it, Search::goal_pose_bound bounds the last two feet's goal terms by where the
+// regions they may use let a whole sole stand, without a QP; a node takes the larger.
 // Goals on a region are checked first against the region graph (unreachable or needing
 // more than max_steps: infeasible at once; fewer steps than the graph allows: skipped).
 #include "foothold/footstep_planner/planner.hpp"
@@ -46,6 +48,7 @@ enum Quantity { kX = 0, kY, kZ, kYaw, kC, kS };
 constexpr int kPolygonSides = 16;
 constexpr int kUnassigned = INT_MIN;
 constexpr int kFinalFirstRegions = 24;
+constexpr double kGoalYawPiece = 0.1;  // rad, see Search::goal_pose_bound
 const double kInf = std::numeric_limits<double>::infinity();
 
 struct Assignment {
@@ -83,6 +86,7 @@ struct Candidates {
   Eigen::Vector2d lo, hi;  // their foot-centre boxes' bounding box
   double zlo = 0, zhi = 0;
   std::vector<HeightCut> cuts;
+  std::vector<int> regions;  // their indices
 };
 
 using Clock = std::chrono::steady_clock;
@@ -205,6 +209,30 @@ class Search {
     region_dist_.assign(nr * nr, 0.0);
     for (int a = 0; a < nr; ++a)
       for (int b = 0; b < nr; ++b) region_dist_[a * nr + b] = box_distance(regions[a], regions[b]);
+    // Steps at least from a foot on region a to one on region b: breadth-first over the
+    // one-step graph (foot-centre boxes within reach, heights within the step limits). A
+    // chain of regions that turns (stones crossed diagonally, a way round a gap) needs more
+    // steps than the straight distance says.
+    region_hops_.assign(nr * nr, -1);
+    {
+      std::vector<int> queue;
+      for (int a = 0; a < nr; ++a) {
+        int* hops = &region_hops_[a * nr];
+        hops[a] = 0;
+        queue.assign(1, a);
+        for (size_t head = 0; head < queue.size(); ++head) {
+          const int u = queue[head];
+          for (int b = 0; b < nr; ++b) {
+            if (hops[b] >= 0 || region_dist_[u * nr + b] > reach_max_ + 1e-9) continue;
+            if (regions[b].z_min - regions[u].z_max > params.max_step_up_m ||
+                regions[u].z_min - regions[b].z_max > params.max_step_down_m)
+              continue;
+            hops[b] = hops[u] + 1;
+            queue.push_back(b);
+          }
+        }
+      }
+    }
     {
       const Eigen::Vector2d d = problem.goal.p_W.head<2>() - 0.5 * (problem.start_left.p_W + problem.start_right.p_W).head<2>();
       if (d.norm() > 0.1) walk_dir_ = d.normalized();
@@ -296,8 +324,9 @@ class Search {
     return start_[f == Foot::kLeft ? 0 : 1];
   }
 
-  /// Builds the node's QP. Returns false when a step has no candidate region left.
-  bool build(const SubProblem& sp, const std::vector<Assignment>& as, BandedQp& qp) {
+  /// Builds the node's QP. Returns false when a step has no candidate region left, or when
+  /// goal_bound() alone reaches `prune_at` (then the QP is left unbuilt).
+  bool build(const SubProblem& sp, const std::vector<Assignment>& as, BandedQp& qp, double prune_at = kInf) {
     const int n = sp.n;
     qp.reset(kNv * n, 2 * kNv - 1);
     constant_ = params_.step_cost * n;
@@ -305,6 +334,7 @@ class Search {
     phys_.resize(n + 1);
     intervals_.resize(n + 1);
     int last = 0;  // the last step before j with region and sector assigned (0 = start)
+    from_.resize(n + 1);
     for (int j = 1; j <= n; ++j) {
       const int b = kNv * (j - 1);
       LinearForm* q = phys_[j].q;
@@ -358,6 +388,18 @@ class Search {
         intervals_[j] = {lo, hi};
       }
     }
+    // The goal bound first: a node it prunes costs no QP assembly.
+    for (int j = 1, done = 0; j <= n; ++j) {
+      from_[j] = done;
+      if (as[j - 1].region >= 0 && as[j - 1].sector != kUnassigned) done = j;
+    }
+    goal_bound_ = constant_;
+    if (n == 1) goal_bound_ += fixed_goal_cost(sp);
+    for (int j = std::max(1, n - 1); j <= n; ++j) {
+      goal_least_[n - j] = goal_pose_bound(sp, as, j);
+      goal_bound_ += goal_least_[n - j];
+    }
+    if (goal_bound_ >= prune_at) return false;
 
     for (int j = 1; j <= n; ++j) {
       const Foot foot = foot_of(sp, j);
@@ -565,7 +607,15 @@ class Search {
       qp.add_square(ryaw, wt[5]);
       if (a.region >= 0 && a.sector != kUnassigned) last = j;
     }
-    // Goal terms on the last two feet.
+    // Goal terms on the last two feet. A foot whose region is open pays at least the least
+    // goal cost on the regions it may use (goal_pose_bound) whatever the QP does. When that
+    // is what a goal_tolerance_m miss costs or more, it replaces the foot's goal terms as a
+    // constant: the QP would let them vanish anywhere in the hull of the candidates (a goal
+    // beside a gap, as the live walk's carrot past a ramp's end). Below it the QP keeps the
+    // terms, whose pull on the relaxed feet orders the children (replacing every positive
+    // bound: 30 % more nodes on the easy live-walk requests).
+    const double split_above = std::min(params_.goal_weights[0], params_.goal_weights[1]) * params_.goal_tolerance_m *
+                               params_.goal_tolerance_m;
     for (int j = std::max(0, n - 1); j <= n; ++j) {
       const Foot foot = j >= 1 ? foot_of(sp, j) : other(sp.lead);
       const Eigen::Vector2d target = goal_foot(foot);
@@ -577,9 +627,12 @@ class Search {
       axpy(gyaw, 1, sp, j, kYaw);
       gyaw.constant -= goal_yaw_;
       if (j == 0) {
-        constant_ += params_.goal_weights[0] * gx.constant * gx.constant +
-                     params_.goal_weights[1] * gy.constant * gy.constant +
-                     params_.goal_weights[5] * gyaw.constant * gyaw.constant;
+        constant_ += fixed_goal_cost(sp);
+        continue;
+      }
+      const double least = goal_least_[n - j];
+      if (as[j - 1].region < 0 && least >= split_above) {
+        constant_ += least;
         continue;
       }
       qp.add_square(gx, params_.goal_weights[0]);
@@ -590,6 +643,14 @@ class Search {
   }
 
   double constant() const { return constant_; }
+  /// A second lower bound on every plan below the node built last, valid with the QP's:
+  /// the step costs plus the goal terms of the last two feet when each stands as near to its
+  /// goal pose as any region it may still use allows (the relative costs taken as zero).
+  /// The QP lets a foot whose region is open stand anywhere in the hull of its candidates,
+  /// so with a goal beside a gap (the live walk's carrot past a ramp's end, on a crease
+  /// between two halves of the peak) its bound stays near zero; this one does not, and it
+  /// prunes a node before its QP is solved.
+  double goal_bound() const { return goal_bound_; }
 
   /// The step's relaxed or exact position from a QP solution.
   Eigen::Vector3d position(const std::vector<double>& v, int j) const {
@@ -717,6 +778,125 @@ class Search {
     LinearForm q[kNv];
   };
 
+  // Goal terms of the start foot that stays (a one-step plan ends beside it).
+  double fixed_goal_cost(const SubProblem& sp) const {
+    const Fixed& f = fixed_pose(sp, 0);
+    const Eigen::Vector2d d = Eigen::Vector2d(f.v[kX], f.v[kY]) - goal_foot(other(sp.lead));
+    const double yaw = f.v[kYaw] - goal_yaw_;
+    return params_.goal_weights[0] * d.x() * d.x() + params_.goal_weights[1] * d.y() * d.y() +
+           params_.goal_weights[5] * yaw * yaw;
+  }
+
+  // The least goal cost (position and yaw) step j, one of the last two, can have on the
+  // regions it may use, at a yaw in its interval. The interval is cut along a fixed grid
+  // of kGoalYawPiece: on each piece the yaw misses the goal yaw by at least the piece's
+  // distance from it, and the sole's centre stands no nearer the goal foot position than
+  // piece_distance2 allows. Turning the sole along an edge to stand nearer the goal costs the yaw
+  // term, so the minimum over pieces couples the two. Valid after build() filled
+  // intervals_ and from_.
+  double goal_pose_bound(const SubProblem& sp, const std::vector<Assignment>& as, int j) {
+    const int foot = foot_of(sp, j) == Foot::kLeft ? 0 : 1;
+    const Eigen::Vector2d target = goal_foot(foot == 0 ? Foot::kLeft : Foot::kRight);
+    const double w_xy = std::min(params_.goal_weights[0], params_.goal_weights[1]), w_yaw = params_.goal_weights[5];
+    const int single[1] = {as[j - 1].region};
+    const int* list = single;
+    size_t count = 1;
+    if (as[j - 1].region < 0) {
+      const Candidates& cand = candidates(sp, as, from_[j], j - from_[j]);
+      list = cand.regions.data();
+      count = cand.regions.size();
+    }
+    if (raw_d2_.empty()) {
+      raw_d2_.resize(2 * regions_.size());
+      for (size_t r = 0; r < regions_.size(); ++r)
+        for (int f = 0; f < 2; ++f)
+          raw_d2_[2 * r + f] = distance2_to(regions_[r].polygon_xy, goal_foot(f == 0 ? Foot::kLeft : Foot::kRight));
+    }
+    const double lo = intervals_[j].first, hi = intervals_[j].second;
+    const int k0 = static_cast<int>(std::floor((lo - theta_ref_) / kGoalYawPiece));
+    const int k1 = static_cast<int>(std::floor((hi - theta_ref_) / kGoalYawPiece));
+    // Outwards from the piece nearest the goal yaw, so the yaw cost only grows on each side
+    // and a side ends once that alone is no better than the best found.
+    const int kg = std::clamp(static_cast<int>(std::floor((goal_yaw_ - theta_ref_) / kGoalYawPiece)), k0, k1);
+    double best = kInf;
+    for (int side = 0; side < 2; ++side) {
+      for (int k = side == 0 ? kg : kg + 1; k >= k0 && k <= k1; k += side == 0 ? -1 : 1) {
+        const double a = std::max(lo, theta_ref_ + k * kGoalYawPiece), b = std::min(hi, theta_ref_ + (k + 1) * kGoalYawPiece);
+        const double miss = std::max({0.0, a - goal_yaw_, goal_yaw_ - b});
+        const double yaw_cost = w_yaw * miss * miss;
+        if (yaw_cost >= best) break;
+        for (size_t i = 0; i < count; ++i) {
+          const int r = list[i];
+          if (yaw_cost + w_xy * raw_d2_[2 * r + foot] >= best) continue;
+          best = std::min(best, yaw_cost + w_xy * piece_distance2(r, foot, k, target));
+        }
+      }
+    }
+    return best;
+  }
+
+  // Squared distance from `target` (foot 0 left, 1 right) to the centres that keep the
+  // whole sole on region r at some yaw of grid piece k: every edge moved in by the sole's
+  // least support along its normal over the piece (at least half the sole's width; half its
+  // length where the piece keeps the sole square to the edge, as at a ramp's end). Cached.
+  double piece_distance2(int r, int foot, int k, const Eigen::Vector2d& target) {
+    constexpr int kPieces = 256;  // cached grid pieces, centred on theta_ref_
+    const int slot_k = k + kPieces / 2;
+    const bool cached = slot_k >= 0 && slot_k < kPieces;
+    const size_t slot = (static_cast<size_t>(foot) * regions_.size() + r) * kPieces + slot_k;
+    if (cached && piece_d2_.empty()) piece_d2_.assign(2 * regions_.size() * kPieces, -1.0);
+    if (cached && piece_d2_[slot] >= 0.0) return piece_d2_[slot];
+    const Region& reg = regions_[r];
+    const double a = theta_ref_ + k * kGoalYawPiece;
+    goal_poly_ = reg.polygon_xy;
+    for (size_t e = 0; e < reg.normals_xy.size() && !goal_poly_.empty(); ++e) {
+      clip_halfplane(goal_poly_, reg.normals_xy[e], reg.offsets[e] - least_support(reg.normals_xy[e], a, a + kGoalYawPiece),
+                     &goal_clip_);
+      goal_poly_.swap(goal_clip_);
+    }
+    const double d2 = goal_poly_.empty() ? kInf : distance2_to(goal_poly_, target);
+    if (cached) piece_d2_[slot] = d2;
+    return d2;
+  }
+
+  // min over yaw θ in [lo, hi] of the sole's support along the unit normal n:
+  // ½L|n·(cos θ, sin θ)| + ½W|n·(−sin θ, cos θ)|. Between the yaws where either term is
+  // zero the function is concave, so its minimum is at an end or at one of those yaws.
+  double least_support(const Eigen::Vector2d& n, double lo, double hi) const {
+    const double a = 0.5 * params_.foot_length_m, b = 0.5 * params_.foot_width_m;
+    const double phi = std::atan2(n.y(), n.x());
+    auto support = [&](double t) { return a * std::abs(std::cos(t - phi)) + b * std::abs(std::sin(t - phi)); };
+    if (hi - lo >= M_PI) return std::min(a, b);
+    double best = std::min(support(lo), support(hi));
+    const double step = 0.5 * M_PI;
+    for (double t = phi + step * std::ceil((lo - phi) / step); t <= hi; t += step) best = std::min(best, support(t));
+    return best;
+  }
+
+  // Squared distance from p to a convex polygon (either orientation; 0 inside).
+  static double distance2_to(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+    const size_t m = poly.size();
+    if (m == 0) return kInf;
+    if (m == 1) return (p - poly[0]).squaredNorm();
+    double best = kInf;
+    int sign = 0;
+    bool inside = m >= 3;
+    for (size_t i = 0; i < m; ++i) {
+      const Eigen::Vector2d& a = poly[i];
+      const Eigen::Vector2d ab = poly[(i + 1) % m] - a;
+      const double len2 = ab.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, (a + t * ab - p).squaredNorm());
+      const double cross = ab.x() * (p.y() - a.y()) - ab.y() * (p.x() - a.x());
+      const int side = cross > 0 ? 1 : (cross < 0 ? -1 : 0);
+      if (side != 0) {
+        if (sign == 0) sign = side;
+        else if (side != sign) inside = false;
+      }
+    }
+    return inside ? 0.0 : best;
+  }
+
   Fixed fixed_of(const FootPose& f) const {
     const double th = theta_ref_ + wrap_pi(f.yaw_rad - theta_ref_);
     return {{f.p_W.x(), f.p_W.y(), f.p_W.z(), th, std::cos(th), std::sin(th)}};
@@ -803,6 +983,7 @@ class Search {
       if (!reachable(sp, as, from, r, steps)) continue;
       const Region& reg = regions_[r];
       ++c.count;
+      c.regions.push_back(r);
       c.lo = c.lo.cwiseMin(reg.lo_xy);
       c.hi = c.hi.cwiseMax(reg.hi_xy);
       c.zlo = std::min(c.zlo, reg.z_min);
@@ -882,8 +1063,8 @@ class Search {
   }
 
   // Can region r hold a step `steps` steps after step `from` (0 = the start stance)?
-  // Distances are between the regions' foot-centre boxes, so this never rejects a region
-  // that a plan could use.
+  // Distances are between the regions' foot-centre boxes and hops are over the graph they
+  // make, so this never rejects a region that a plan could use.
   bool reachable(const SubProblem& sp, const std::vector<Assignment>& as, int from, int r, int steps) const {
     const Region& cand = regions_[r];
     double dist, z_lo, z_hi;
@@ -895,6 +1076,8 @@ class Search {
       z_lo = z_hi = f.v[kZ];
     } else {
       const int prev = as[from - 1].region;
+      const int hops = region_hops_[prev * regions_.size() + r];
+      if (hops < 0 || hops > steps) return false;
       dist = region_dist_[prev * regions_.size() + r];
       z_lo = regions_[prev].z_min;
       z_hi = regions_[prev].z_max;
@@ -919,6 +1102,7 @@ class Search {
   Eigen::Vector2d corner_[4];
   Fixed start_[2];
   std::vector<double> region_dist_;
+  std::vector<int> region_hops_;  // steps at least between regions (-1: none), see the constructor
   static constexpr int kSupportBins = 720;
   std::vector<double> support_;
   double support_pad_ = 0.0;
@@ -931,8 +1115,14 @@ class Search {
   std::vector<std::vector<Eigen::Vector2d>> centre_polygons_;
   std::vector<Phys> phys_;
   std::vector<std::pair<double, double>> intervals_;
+  std::vector<int> from_;  // per step: the last step before it with region and sector (0 = start)
   std::vector<std::pair<double, Assignment>> scored_;
   double constant_ = 0.0;
+  double goal_bound_ = 0.0;
+  double goal_least_[2] = {0, 0};  // goal_pose_bound of the last step and the one before
+  std::vector<double> piece_d2_;  // piece_distance2 per (foot, region, yaw piece); -1 until computed
+  std::vector<double> raw_d2_;    // per (region, foot): squared distance from the goal foot to the polygon
+  std::vector<Eigen::Vector2d> goal_poly_, goal_clip_;
 };
 
 // Why no plan within max_steps can reach the goal's region, by the region graph's lower
@@ -1074,7 +1264,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       continue;
     }
     std::vector<Assignment> none(sp.n);
-    if (!search.build(sp, none, qp)) {
+    if (!search.build(sp, none, qp, cutoff())) {
       sp.root_bound = kInf;
       continue;
     }
@@ -1082,6 +1272,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     ++plan.nodes;
     plan.qp_iterations += qp.iterations();
     sp.root_bound = res == QpResult::kOptimal ? qp.objective() + search.constant() : qp.lower_bound() + search.constant();
+    sp.root_bound = std::max(sp.root_bound, search.goal_bound());
     if (res == QpResult::kInfeasible || res == QpResult::kCutoff) sp.root_bound = kInf;
     if (res == QpResult::kNotConverged) ++plan.qp_failures;
   }
@@ -1099,7 +1290,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
         return solved;
       }
       const SubProblem& sp = subs[node.problem];
-      if (!search.build(sp, node.assigned, qp)) return solved;
+      if (!search.build(sp, node.assigned, qp, node_cutoff())) return solved;
       const double c = search.constant();
       const QpResult res = qp.solve(node_cutoff() - c);
       ++plan.nodes;
@@ -1109,14 +1300,16 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       if (res == QpResult::kNotConverged) {
         // The QP's own fallbacks failed: keep its dual bound so the gap stays honest.
         ++plan.qp_failures;
-        if (qp.lower_bound() + c < cutoff()) open_bound = std::min(open_bound, qp.lower_bound() + c);
+        const double lb = std::max(qp.lower_bound() + c, search.goal_bound());
+        if (lb < cutoff()) open_bound = std::min(open_bound, lb);
         return solved;
       }
-      const double value = qp.objective() + c;
+      // A child's plans are among its parent's: the parent's bound holds too.
+      const double value = std::max({qp.objective() + c, search.goal_bound(), node.lower_bound});
       if (value >= cutoff()) return solved;
       const int k = search.branch_index(sp, node.assigned);
       if (k < 0) {
-        try_leaf(sp, node.assigned, qp.solution(), value);
+        try_leaf(sp, node.assigned, qp.solution(), qp.objective() + c);
         return solved;
       }
       search.children(sp, node.assigned, k, qp.solution(), &kids);

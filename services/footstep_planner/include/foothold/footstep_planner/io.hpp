@@ -21,8 +21,11 @@ struct RegionsFile {
 /// convex_polygons, plus start and goal). `nominal_width_m` places the IHMC start feet.
 RegionsFile read_regions(const std::string& path, double nominal_width_m);
 
-/// {"left":[x,y,z,yaw],"right":[x,y,z,yaw]}
-void read_start(const std::string& path, FootPose* left, FootPose* right);
+/// {"left":[x,y,z,yaw],"right":[x,y,z,yaw]} and optionally "first_foot": "left" | "right",
+/// the foot that must step first (a live re-plan while the other foot swings), into
+/// `first_foot` when given.
+void read_start(const std::string& path, FootPose* left, FootPose* right,
+                std::optional<Foot>* first_foot = nullptr);
 /// {"position":[x,y,z],"yaw":rad}
 Goal read_goal(const std::string& path);
 
