@@ -44,6 +44,7 @@ segmentation:
     split_creases: true        # cut adjacent regions of different tilt along the line where their planes meet
     min_crease_angle_deg: 3.0
     release_centroid_distance_m: 0.006    # points whose neighbourhood lies this far off the final plane are let go
+    min_foot_lift_m: 0.005     # returns at the foot of a riser (neighbourhood centroid this far up) stay out of growing
   polygons:
     min_area_m2: 0.01
     min_width_m: 0.05          # narrower regions (single far scan lines) are dropped

@@ -33,3 +33,9 @@ if(TARGET foothold_multisense_sim)
     LIBS foothold_terrain_segmentation_io foothold_multisense_sim
     TIMEOUT 90)
 endif()
+
+# Region growing at the foot of a riser (synthetic step).
+foothold_add_gtest(test_region_grower
+  SOURCES test_region_grower.cpp
+  LIBS foothold_terrain_segmentation
+  TIMEOUT 60)

@@ -1,6 +1,8 @@
 // Terrain segmentation on synthetic terrain: each step of Algorithm 1 and the whole.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -107,6 +109,26 @@ TEST(Neighborhoods, AreWithinTheRadiusNearestFirstAndBounded) {
       EXPECT_GE(ring, previous_ring) << "not nearest first";
       previous_ring = ring;
     }
+  }
+}
+
+// The AVX-512 path (where the CPU has it) and the scalar path give the same lists.
+TEST(Neighborhoods, TheVectorAndScalarPathsAgree) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(0.0f, 0.6f);
+  std::vector<Eigen::Vector3f> cloud(30000);
+  for (auto& p : cloud) p = Eigen::Vector3f(u(rng), u(rng), 0.05f * u(rng));
+  SegmentationOptions::Neighborhood options;
+  std::vector<Eigen::Vector3f> vector_points = cloud, scalar_points = cloud;
+  unsetenv("FOOTHOLD_SIMD");
+  const Neighborhoods vector_lists = build_neighborhoods(&vector_points, options, 2);
+  setenv("FOOTHOLD_SIMD", "scalar", 1);
+  const Neighborhoods scalar_lists = build_neighborhoods(&scalar_points, options, 2);
+  unsetenv("FOOTHOLD_SIMD");
+  ASSERT_EQ(vector_points, scalar_points) << "the same reordering";
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    ASSERT_EQ(vector_lists.size_of(i), scalar_lists.size_of(i)) << "point " << i;
+    for (int j = 0; j < vector_lists.size_of(i); ++j) ASSERT_EQ(vector_lists.of(i)[j], scalar_lists.of(i)[j]);
   }
 }
 

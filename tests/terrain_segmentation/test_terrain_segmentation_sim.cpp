@@ -485,9 +485,9 @@ TEST(SimulatedSweep, StairTreadsEndAtTheirEdges) {
   EXPECT_GT(straight_down.corridor_piece_overshoot_m, 0.015) << "the viewpoint no longer matters: drop it";
 }
 
-// Ascending, from the foot of the flight: not met yet. Returns at the foot of each riser
-// (1 cm up, within eps_d, their neighbourhoods on the tread) stay in the tread below and put
-// its back 2.8 cm into the riser.
+// Ascending, from the foot of the flight: not met yet. The returns at the foot of each riser
+// no longer put the tread's back 2.8 cm into it (they are left out of growing now); what is
+// left is a nose: tread 3's pieces reach 2.2 cm toward the sensor past its front edge.
 TEST(SimulatedSweep, DISABLED_StairTreadsFromTheFootOfTheFlight) {
   const Figures f = evaluate_sweep("stairs.yaml", 0.0, 0.0, 0.0);
   EXPECT_LE(f.corridor_piece_overshoot_m, 0.015);
@@ -504,11 +504,23 @@ TEST(SimulatedSweep, DISABLED_DrcPeakWithTheWalkingOverlay) {
 }
 
 // The figures over whole sweeps (recall and precision >= 95 %). Met on the DRC
-// course from its start (4 of 4 surfaces, the far pallet pair at IoU 0.84, 4 of 4 regions);
-// not yet from the pallets (far pallets 5.7 and 6.9 m out at IoU 0.66 to 0.69) nor on the
-// lab course (small far blocks at IoU 0.77 to 0.79, regions on two surfaces): see the
-// README. Run with --gtest_also_run_disabled_tests for their figures.
+// course from its start (4 of 4 surfaces, the far pallet pair at IoU 0.87, 4 of 4 regions)
+// and on the stairs from the foot of the flight (below); not yet from the pallets (far
+// pallets 5.7 and 6.9 m out at IoU 0.67 to 0.71) nor on the lab course (12 of 13 found:
+// the low row 4.3 m out missed; 15 of 18 regions on one surface: two run under the tilted
+// blocks of row 6, one small far top 2.2 deg off): see the README. Run with
+// --gtest_also_run_disabled_tests for their figures.
 TEST(SimulatedSweep, WholeDrcCourseFromTheStart) { expect_quality(evaluate_sweep("drc_finals_like.yaml", 0.0, 0.0, 0.0)); }
+// The stairs as the walk starts them: five treads up, the last one with the landing (one
+// true surface: the same height, touching). The descent beyond the landing is out of sight.
+// Returns at the foot of each riser once grew strips of their own along it (tread 3 split
+// in two, 1 to 4 deg off); now 5 of 5 treads found, each one region, 6 of 6 regions on one
+// tread (IoU >= 0.86).
+TEST(SimulatedSweep, WholeStairsFromTheFootOfTheFlight) {
+  const Figures f = evaluate_sweep("stairs.yaml", 0.0, 0.0, 0.0);
+  expect_quality(f);
+  EXPECT_EQ(f.visible, 5) << "every tread up to the landing is in full view from the foot of the flight";
+}
 TEST(SimulatedSweep, DISABLED_WholeDrcCourseOnThePallets) { expect_quality(evaluate_sweep("drc_finals_like.yaml", 2.6, 0.0, 0.0)); }
 TEST(SimulatedSweep, DISABLED_WholeThesisLabCourseFromTheStart) {
   expect_quality(evaluate_sweep("thesis_lab_course.yaml", 0.0, 0.0, 0.0));

@@ -241,16 +241,108 @@ void cut_along_crease(const std::vector<Eigen::Vector3f>& points, const Neighbor
   }
 }
 
+// eligible[i] cleared for the eligible points at the foot of a steep face (Grow::min_foot_lift_m).
+void drop_feet_of_steep_faces(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                              const Neighborhoods& neighbors, float min_foot_lift_m, int threads,
+                              std::vector<uint8_t>* eligible) {
+  const std::size_t n = points.size();
+  std::vector<uint8_t> foot(n, 0);
+  const uint8_t* is_eligible = eligible->data();
+  parallel_for(n, threads, 4096, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (!is_eligible[i]) continue;
+      const uint32_t* ids = neighbors.of(i);
+      const int count = neighbors.size_of(i);
+      Eigen::Vector3f sum_eligible = Eigen::Vector3f::Zero(), sum_steep = Eigen::Vector3f::Zero();
+      int num_eligible = 1, num_steep = 0;  // the point itself is eligible
+      for (int j = 0; j < count; ++j) {
+        const uint32_t k = ids[j];
+        if (is_eligible[k]) {
+          sum_eligible += points[k] - points[i];
+          ++num_eligible;
+        } else if (normals[k].squaredNorm() > 0.5f) {
+          sum_steep += points[k] - points[i];
+          ++num_steep;
+        }
+      }
+      if (num_steep == 0) continue;
+      const Eigen::Vector3f eligible_centroid = sum_eligible / static_cast<float>(num_eligible);
+      const Eigen::Vector3f with_normal_centroid =
+          (sum_eligible + sum_steep) / static_cast<float>(num_eligible + num_steep);
+      foot[i] = normals[i].dot(with_normal_centroid - eligible_centroid) > min_foot_lift_m;
+    }
+  });
+  for (std::size_t i = 0; i < n; ++i) {
+    if (foot[i]) (*eligible)[i] = 0;
+  }
+}
+
+// Returns without a normal (fewer than normals.min_neighbors neighbours, or all of them on
+// one scan line: a quarter of the far block tops' returns) join the region of a neighbour
+// when within max_distance of its plane: Algorithm 2's distance test, without the normal
+// test they cannot take. Two passes: along a scan line a joined return makes the next one
+// adjacent. Only regions of min_points take any (fragments have no plane yet); the planes
+// of those that did are refitted.
+void adopt_points_without_normal(const std::vector<Eigen::Vector3f>& points,
+                                 const std::vector<Eigen::Vector3f>& normals, const Neighborhoods& neighbors,
+                                 float max_distance, int min_points,
+                                 std::vector<GrownRegion>* regions, std::vector<int>* labels) {
+  constexpr int kPasses = 2;
+  const std::size_t n = points.size();
+  std::vector<uint8_t> changed(regions->size(), 0);
+  std::vector<std::pair<uint32_t, int>> joins;
+  for (int pass = 0; pass < kPasses; ++pass) {
+    joins.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((*labels)[i] != kLabelNone || normals[i].squaredNorm() > 0.5f) continue;
+      const uint32_t* ids = neighbors.of(i);
+      const int count = neighbors.size_of(i);
+      float best = max_distance;
+      int into = kLabelNone;
+      for (int j = 0; j < count; ++j) {
+        const int r = (*labels)[ids[j]];
+        if (r < 0 || static_cast<int>((*regions)[static_cast<std::size_t>(r)].points.size()) < min_points) continue;
+        const float distance = std::abs((*regions)[static_cast<std::size_t>(r)].plane.distance(points[i]));
+        if (distance < best) {
+          best = distance;
+          into = r;
+        }
+      }
+      if (into != kLabelNone) joins.emplace_back(static_cast<uint32_t>(i), into);
+    }
+    for (const auto& [i, r] : joins) {
+      (*labels)[i] = r;
+      (*regions)[static_cast<std::size_t>(r)].points.push_back(i);
+      changed[static_cast<std::size_t>(r)] = 1;
+    }
+  }
+  for (std::size_t r = 0; r < regions->size(); ++r) {
+    if (!changed[r]) continue;
+    GrownRegion& region = (*regions)[r];
+    Plane refined;
+    float rms = 0;
+    if (fit_plane(points, &region.points, Eigen::Vector3f::UnitZ(), &refined, &rms)) {
+      region.plane = refined;
+      region.rms_m = rms;
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& points,
                                             const std::vector<Eigen::Vector3f>& normals,
                                             const std::vector<float>& residual_m,
-                                            const std::vector<uint8_t>& eligible,
+                                            const std::vector<uint8_t>& eligible_by_normal,
                                             const Neighborhoods& neighbors,
                                             std::vector<int>* labels) const {
   const std::size_t n = points.size();
   labels->assign(n, kLabelNone);
+  std::vector<uint8_t> eligible(eligible_by_normal);
+  if (options_.min_foot_lift_m > 0) {
+    drop_feet_of_steep_faces(points, normals, neighbors, static_cast<float>(options_.min_foot_lift_m), threads_,
+                             &eligible);
+  }
   const std::vector<uint32_t> seeds = seeds_by_residual(residual_m, eligible);
 
   // in_region: taken by the region being grown, a kept one or (absorb_fragments) a fragment
@@ -344,6 +436,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   }
   if (options_.split_creases) split_creases(points, neighbors, &regions, labels);
   if (release) release_off_plane(points, neighbors, centroid_eligible, &regions, labels);
+  adopt_points_without_normal(points, normals, neighbors, max_distance, options_.min_points, &regions, labels);
 
   // Small regions go now, after the fragments of a surface have joined it.
   std::vector<GrownRegion> kept;

@@ -1,5 +1,7 @@
 #include "foothold/terrain_segmentation/robust_normal_estimator.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -21,10 +23,17 @@ namespace {
 // Sampled triangles must span at least this fraction of the squared radius (|a x b|).
 constexpr float kMinTriangleFraction = 0.05f;
 
+// The neighbour loops run over whole 8-wide vectors: the offsets are padded with zeros to a
+// multiple of kWidth. A remainder handled one neighbour at a time was as costly as the vector
+// part (18 neighbours on average: two vectors and two single steps per pass).
+constexpr int kWidth = 8;
+inline int padded(int n) { return (n + kWidth - 1) / kWidth * kWidth; }
+
 // Least-squares plane (unit normal, and offset: normal . centroid) of the neighbour offsets
 // (x, y, z)[0..n) within `band` of the plane select . q = select_offset (all of them when
-// select is zero), plus the query point itself (the origin). Weights are 0/1 masks so the
-// loop vectorizes. False when degenerate. The smallest eigenvector of the 3x3 covariance C comes from its adjugate,
+// select is zero), plus the query point itself (the origin); the arrays are zero-padded to
+// padded(n). Weights are 0/1 masks so the loop vectorizes. False when degenerate. The
+// smallest eigenvector of the 3x3 covariance C comes from its adjugate,
 // adj(C) = sum over eigenpairs of (product of the two other eigenvalues) v v^T, which is
 // dominated by the smallest one's v for planar sets; two power steps with adj(C) sharpen it.
 // That is a fraction of the cost of Eigen's closed-form solver (cubic roots through atan2/cos),
@@ -35,9 +44,10 @@ FOOTHOLD_ALWAYS_INLINE bool least_squares_normal(const float* xs, const float* y
   const float sx = select.x(), sy = select.y(), sz = select.z();
   const float band_sq = select.squaredNorm() > 0 ? band * band : std::numeric_limits<float>::infinity();
   float w = 1, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-  for (int j = 0; j < n; ++j) {
+  const int width = padded(n);
+  for (int j = 0; j < width; ++j) {
     const float d = sx * xs[j] + sy * ys[j] + sz * zs[j] - select_offset;
-    const float m = d * d < band_sq ? 1.0f : 0.0f;
+    const float m = (j < n) & (d * d < band_sq) ? 1.0f : 0.0f;
     const float mx = m * xs[j], my = m * ys[j], mz = m * zs[j];
     w += m;
     x += mx;
@@ -102,44 +112,79 @@ struct NormalTask {
   float* residual_m;
 };
 
-// Points [begin, end); xs, ys, zs: room for neighbors->stride offsets. Compiled twice, for
-// AVX2 + FMA and for the baseline x86-64 (picked at load time): the scoring and least-squares
-// loops run over 24 neighbours, three 8-wide steps instead of six 4-wide ones.
+// Points go in blocks of kBlock: first each point's RANSAC, then each point's first least
+// squares, then each point's second. A least-squares fit ends in a long chain of dependent
+// steps (divisions, square roots, the power steps: a quarter of the normals' time). The core
+// overlaps such a chain only with independent work close behind it in the instruction
+// stream: in these loops that is the next point's fit; one point at a time, it was the next
+// point's RANSAC, too far ahead.
+constexpr std::size_t kBlock = 32;
+
+// Points [begin, end); xs, ys, zs: room for kBlock * padded(neighbors->stride) offsets. Compiled
+// twice, for AVX2 + FMA and for the baseline x86-64 (picked at load time): the scoring and
+// least-squares loops run over 24 neighbours, three 8-wide steps instead of six 4-wide ones.
 FOOTHOLD_VECTOR_CLONES
-void estimate_range(const NormalTask& task, std::size_t begin, std::size_t end, float* xs, float* ys, float* zs) {
+void estimate_range(const NormalTask& task, std::size_t begin, std::size_t end, float* xs_block, float* ys_block,
+                    float* zs_block) {
   const float threshold = task.threshold, threshold_sq = task.threshold_sq, radius_sq = task.radius_sq;
   const int min_neighbors = task.min_neighbors;
-  for (std::size_t i = begin; i < end; ++i) {
-    const int count = task.neighbors->size_of(i);
-    if (count < min_neighbors) continue;
-    const uint32_t* ids = task.neighbors->of(i);
-    const Eigen::Vector3f p = task.points[i];
-    for (int j = 0; j < count; ++j) {
-      const Eigen::Vector3f q = task.points[ids[j]] - p;
-      xs[j] = q.x();
-      ys[j] = q.y();
-      zs[j] = q.z();
-    }
-
-    Eigen::Vector3f normal;
-    float rms = 0;
-    if (task.options.robust) {
-      // MSAC score of the plane through the point with unit normal n: residuals truncated
-      // at the band, not a plain inlier count. Beside an edge a plane slanted through both
-      // faces can catch as many points within the band as the true face, but the true
-      // face's points sit tightly on it.
-      auto score = [&](const Eigen::Vector3f& n, int* support) {
-        const float nx = n.x(), ny = n.y(), nz = n.z();
-        float cost = 0;
-        int inside = 0;
-        for (int j = 0; j < count; ++j) {
-          const float d = nx * xs[j] + ny * ys[j] + nz * zs[j];
-          const float d_sq = d * d;
-          cost += std::min(d_sq, threshold_sq);
-          inside += d_sq < threshold_sq;
+  const std::size_t stride = static_cast<std::size_t>(padded(task.neighbors->stride));
+  // Per point of the block: the plane of the current step (the RANSAC's, then the first
+  // fit's), its offset (normal . centroid), and whether the point still has one.
+  std::array<Eigen::Vector3f, kBlock> plane;
+  std::array<float, kBlock> plane_offset;
+  std::array<uint8_t, kBlock> has_plane;
+  for (std::size_t block = begin; block < end; block += kBlock) {
+    const std::size_t block_size = std::min(end - block, kBlock);
+    for (std::size_t k = 0; k < block_size; ++k) {
+      const std::size_t i = block + k;
+      has_plane[k] = 0;
+      const int count = task.neighbors->size_of(i);
+      if (count < min_neighbors) continue;
+      float* const xs = xs_block + k * stride;
+      float* const ys = ys_block + k * stride;
+      float* const zs = zs_block + k * stride;
+      const uint32_t* ids = task.neighbors->of(i);
+      const Eigen::Vector3f p = task.points[i];
+      for (int j = 0; j < count; ++j) {
+        const Eigen::Vector3f q = task.points[ids[j]] - p;
+        xs[j] = q.x();
+        ys[j] = q.y();
+        zs[j] = q.z();
+      }
+      for (int j = count; j < padded(count); ++j) xs[j] = ys[j] = zs[j] = 0;
+      if (!task.options.robust) {
+        plane[k] = Eigen::Vector3f::Zero();  // least squares on every neighbour
+        plane_offset[k] = 0;
+        has_plane[k] = 1;
+        continue;
+      }
+      // MSAC scores of two planes through the point with unit normals n0 and n1: residuals
+      // truncated at the band, not a plain inlier count. Beside an edge a plane slanted
+      // through both faces can catch as many points within the band as the true face, but
+      // the true face's points sit tightly on it. Two draws per pass over the neighbours:
+      // the loads and the loop are shared, and the two sums are independent work.
+      struct Score {
+        float cost;
+        int support;
+      };
+      auto score_two = [&](const Eigen::Vector3f& n0, const Eigen::Vector3f& n1, Score* s0, Score* s1) {
+        const float ax = n0.x(), ay = n0.y(), az = n0.z(), bx = n1.x(), by = n1.y(), bz = n1.z();
+        float cost0 = 0, cost1 = 0;
+        // A zero offset of the padding costs nothing and counts as inside: taken off below.
+        const int width = padded(count);
+        int inside0 = count - width, inside1 = count - width;
+        for (int j = 0; j < width; ++j) {
+          const float d0 = ax * xs[j] + ay * ys[j] + az * zs[j];
+          const float d1 = bx * xs[j] + by * ys[j] + bz * zs[j];
+          const float d0_sq = d0 * d0, d1_sq = d1 * d1;
+          cost0 += std::min(d0_sq, threshold_sq);
+          cost1 += std::min(d1_sq, threshold_sq);
+          inside0 += d0_sq < threshold_sq;
+          inside1 += d1_sq < threshold_sq;
         }
-        *support = inside;
-        return cost;
+        *s0 = {cost0, inside0};
+        *s1 = {cost1, inside1};
       };
       const int early_exit = static_cast<int>(task.options.early_exit_fraction * count);
       Eigen::Vector3f best = Eigen::Vector3f::Zero();
@@ -149,48 +194,69 @@ void estimate_range(const NormalTask& task, std::size_t begin, std::size_t end, 
       if (state == 0) state = 1;
       // Triangles thinner than this (in |a x b|, m^2) give planes that noise tilts at will.
       const float min_cross = kMinTriangleFraction * radius_sq;
-      for (int it = 0; it < task.options.ransac_iterations && best_support < early_exit; ++it) {
-        // The plane passes through the point itself: it must lie on the face it reports.
+      // The plane passes through the point itself: it must lie on the face it reports.
+      // false: a degenerate draw, which counts as a try and is not scored.
+      auto draw = [&](Eigen::Vector3f* n) {
         const uint32_t a = next_random(&state) % static_cast<uint32_t>(count);
         const uint32_t b = next_random(&state) % static_cast<uint32_t>(count);
-        Eigen::Vector3f candidate =
-            Eigen::Vector3f(xs[a], ys[a], zs[a]).cross(Eigen::Vector3f(xs[b], ys[b], zs[b]));
-        const float length = candidate.norm();
-        if (!(length > min_cross)) continue;
-        candidate /= length;
-        int support = 0;
-        const float cost = score(candidate, &support);
-        if (cost < best_cost) {
-          best_cost = cost;
-          best_support = support;
-          best = candidate;
+        *n = Eigen::Vector3f(xs[a], ys[a], zs[a]).cross(Eigen::Vector3f(xs[b], ys[b], zs[b]));
+        const float length = n->norm();
+        if (!(length > min_cross)) return false;
+        *n /= length;
+        return true;
+      };
+      auto take = [&](bool usable, const Eigen::Vector3f& n, const Score& score) {
+        if (usable && score.cost < best_cost) {
+          best_cost = score.cost;
+          best_support = score.support;
+          best = n;
+        }
+      };
+      // The tries of one draw after another, as if one at a time: the second of a pair is
+      // dropped where the first ends the search (the early exit) or there is no try left.
+      const int tries = task.options.ransac_iterations;
+      for (int it = 0; it < tries && best_support < early_exit;) {
+        Eigen::Vector3f n0 = Eigen::Vector3f::UnitZ(), n1 = Eigen::Vector3f::UnitZ();
+        const bool usable0 = draw(&n0);
+        const bool paired = it + 1 < tries;
+        const bool usable1 = paired && draw(&n1);
+        Score s0{0, 0}, s1{0, 0};
+        if (usable0 || usable1) score_two(n0, n1, &s0, &s1);
+        take(usable0, n0, s0);
+        ++it;
+        if (paired && best_support < early_exit) {
+          take(usable1, n1, s1);
+          ++it;
         }
       }
-      if (best_support < 2) continue;
-      // Least squares on the consensus, then again on the points within half the band of
-      // that fit: the band of a top face also catches the top rows of the face below an
-      // edge, which tilt the first fit by a few degrees.
-      float offset = 0;
-      if (!least_squares_normal(xs, ys, zs, count, best, 0, threshold, &normal, &offset,
-                                &rms)) {
-        continue;
-      }
-      Eigen::Vector3f refined;
-      float refined_offset = 0, refined_rms = 0;
-      if (least_squares_normal(xs, ys, zs, count, normal, offset, 0.5f * threshold,
-                               &refined, &refined_offset, &refined_rms)) {
-        normal = refined;
-        rms = refined_rms;
-      }
-    } else {
-      float offset = 0;
-      if (!least_squares_normal(xs, ys, zs, count, Eigen::Vector3f::Zero(), 0, 0, &normal,
-                                &offset, &rms)) {
-        continue;
+      plane[k] = best;
+      plane_offset[k] = 0;
+      has_plane[k] = best_support >= 2;
+    }
+
+    // Least squares on the consensus (on every neighbour without RANSAC), then, with RANSAC,
+    // again on the points within half the band of that fit: the band of a top face also
+    // catches the top rows of the face below an edge, which tilt the first fit by a few
+    // degrees.
+    for (int round = 0; round < (task.options.robust ? 2 : 1); ++round) {
+      const float band = round == 0 ? threshold : 0.5f * threshold;
+      for (std::size_t k = 0; k < block_size; ++k) {
+        if (!has_plane[k]) continue;
+        const std::size_t i = block + k;
+        Eigen::Vector3f normal;
+        float offset = 0, rms = 0;
+        if (!least_squares_normal(xs_block + k * stride, ys_block + k * stride, zs_block + k * stride,
+                                  task.neighbors->size_of(i), plane[k], plane_offset[k], band, &normal, &offset,
+                                  &rms)) {
+          has_plane[k] = round > 0;  // a failed refit keeps the first fit
+          continue;
+        }
+        plane[k] = normal;
+        plane_offset[k] = offset;
+        task.normals[i] = normal;
+        task.residual_m[i] = rms;
       }
     }
-    task.normals[i] = normal;
-    task.residual_m[i] = rms;
   }
 }
 
@@ -215,8 +281,8 @@ void RobustNormalEstimator::estimate(const std::vector<Eigen::Vector3f>& points,
   task.residual_m = residual_m->data();
   parallel_for(n, threads_, 1024, [&](std::size_t begin, std::size_t end, int) {
     // Neighbour offsets as separate x, y, z arrays so the scoring loop vectorizes.
-    const std::size_t stride = static_cast<std::size_t>(neighbors.stride);
-    std::vector<float> xs(stride), ys(stride), zs(stride);
+    const std::size_t room = kBlock * static_cast<std::size_t>(padded(neighbors.stride));
+    std::vector<float> xs(room), ys(room), zs(room);
     estimate_range(task, begin, end, xs.data(), ys.data(), zs.data());
   });
 }

@@ -57,9 +57,17 @@ bool voxel_downsample(const std::vector<Eigen::Vector3f>& points, double leaf_m,
       Partition& mine = parts[part];
       mine.sums.reserve(capacity);
       mine.counts.reserve(capacity);
-      for (std::size_t i = 0; i < n && !too_many; ++i) {
+      // This partition's points first, without a branch: which partition a point falls in
+      // is a coin flip for the predictor.
+      std::vector<uint32_t> members(in_partition[part].load() + 1);
+      std::size_t count = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        members[count] = static_cast<uint32_t>(i);
+        count += static_cast<std::size_t>((keys[i] != kNotFinite) & (partition_of(keys[i]) == static_cast<int>(part)));
+      }
+      for (std::size_t m = 0; m < count && !too_many; ++m) {
+        const std::size_t i = members[m];
         const uint64_t key = keys[i];
-        if (key == kNotFinite || partition_of(key) != static_cast<int>(part)) continue;
         const int32_t id = voxels.insert(key);
         if (static_cast<std::size_t>(id) == mine.sums.size()) {
           if (mine.sums.size() == capacity) {

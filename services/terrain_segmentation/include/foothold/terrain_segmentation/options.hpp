@@ -112,6 +112,17 @@ struct SegmentationOptions {
     /// rms / sqrt(neighbours + 1)) from its final plane: the surface there is not the
     /// region's, as in a strip over a crease that the line cut did not see. 0 disables.
     double release_centroid_distance_m = 0.006;
+    /// Before growing, a point at the foot of a steep face rising beside it (a stair riser,
+    /// the side of a taller block) is left out: the centroid of its neighbours that have a
+    /// normal lies more than this above the centroid of its eligible ones, along its normal.
+    /// Such returns are on the riser (up to eps_d above the tread, with the tread's normal:
+    /// most of their neighbours are on it) or within 2 to 3 cm of it; in a tread they put its
+    /// back 2 to 3 cm into the riser, and strung along the riser they grow strips of their
+    /// own, 1 to 4 deg off (the simulated stairs from the foot of the flight: tread 3 split
+    /// in two). At a convex edge the lift is negative; points without a normal (sparse far
+    /// returns) are not counted, so far faces lose nothing. 4 to 10 mm end those strips; the
+    /// near-field tests hold at 5 and at 8 to 10 mm (README, "Quality"). 0 disables.
+    double min_foot_lift_m = 0.005;
   } grow;
 
   /// Step 6: polygons.

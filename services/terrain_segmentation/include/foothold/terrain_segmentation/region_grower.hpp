@@ -29,15 +29,18 @@ class RegionGrower {
   /// each accepted point, nearest first, accepting a neighbour when it is within
   /// max_plane_distance_m of the current plane estimate and its normal within max_angle_deg
   /// of the plane's; the estimate is updated as points join. Only points with eligible[i]
-  /// take part. Then (absorb_fragments) each region, largest first, takes in the adjacent
-  /// fragments (grown regions under an eighth of its size) whose points lie (nine in ten)
-  /// within max_plane_distance_m of its plane and whose neighbourhood centroids (8 in 10)
-  /// lie within fragment_centroid_distance_m of it. Then (split_creases) adjacent regions
-  /// whose boundary runs along the line where their planes meet are cut along it, and
-  /// (release_centroid_distance_m) each region lets go of its points whose neighbourhood
-  /// centroid leaves its plane. labels (resized to points.size()) gets
-  /// each point's region index or kLabelNone. Regions under min_points are discarded (their
-  /// points stay unlabelled).
+  /// take part, less those at the foot of a steep face rising beside them (the centroid of
+  /// their neighbours with a normal 5 mm above that of their eligible ones: a riser's foot,
+  /// which would put the tread's back into the riser). Then (absorb_fragments) each region,
+  /// largest first, takes in the adjacent fragments (grown regions under an eighth of its
+  /// size) whose points lie (nine in ten) within max_plane_distance_m of its plane and whose
+  /// neighbourhood centroids (8 in 10) lie within fragment_centroid_distance_m of it. Then
+  /// (split_creases) adjacent regions whose boundary runs along the line where their planes
+  /// meet are cut along it, and (release_centroid_distance_m) each region lets go of its
+  /// points whose neighbourhood centroid leaves its plane. Last, returns that got no normal
+  /// (sparse far faces) join the region of a neighbour when within max_plane_distance_m of
+  /// its plane. labels (resized to points.size()) gets each point's region index or
+  /// kLabelNone. Regions under min_points are discarded (their points stay unlabelled).
   std::vector<GrownRegion> grow(const std::vector<Eigen::Vector3f>& points,
                                 const std::vector<Eigen::Vector3f>& normals,
                                 const std::vector<float>& residual_m,
