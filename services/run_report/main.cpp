@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
     report["committed_replans"] = s.committed;
     report["missed_replans"] = s.missed_replans;
     report["replan_ms"] = stats(s.replan_ms);
+    report["standstill_plan_ms"] = stats(s.standstill_plan_ms);
     report["stage_ms"] = {{"snapshot", stats(s.snapshot_ms)},
                           {"segmentation", stats(s.segmentation_ms)},
                           {"planning", stats(s.planning_ms)},

@@ -25,8 +25,9 @@ foothold::atlas_robot_state_t state(double left_x, double right_x, bool left_con
   return s;
 }
 
-foothold::replan_latency_t replan(int64_t t0, int8_t outcome) {
+foothold::replan_latency_t replan(int64_t t0, int8_t outcome, int32_t for_step_index = 3) {
   foothold::replan_latency_t r{};
+  r.for_step_index = for_step_index;
   r.liftoff_utime = t0;
   r.snapshot_utime = t0 + 5'000;
   r.regions_utime = t0 + 45'000;
@@ -59,6 +60,10 @@ TEST(RunSummary, CountsStepsFallsAndReplanLatencies) {
     log.write("ATLAS_STEP_FEEDBACK", t, fb);  // repeated event messages count once
     log.write("REPLAN_LATENCY", t, replan(t, foothold::replan_latency_t::OUTCOME_COMMITTED));
     log.write("REPLAN_LATENCY", t, replan(t, foothold::replan_latency_t::OUTCOME_MISSED_DEADLINE));
+    // The first plan, from a standstill, waited 6 s for a sweep: not a re-plan at lift-off.
+    foothold::replan_latency_t first = replan(t - 6'000'000, foothold::replan_latency_t::OUTCOME_COMMITTED, -1);
+    first.commit_utime = t;
+    log.write("REPLAN_LATENCY", t, first);
     foothold::planar_region_list_t regions{};
     regions.request_id = 4;
     regions.n_regions = 1;
@@ -82,10 +87,12 @@ TEST(RunSummary, CountsStepsFallsAndReplanLatencies) {
   EXPECT_FALSE(s.executed[0].right);
   ASSERT_EQ(s.falls.size(), 1u);
   EXPECT_EQ(s.falls[0].reason, "support 40 % of the sole");
-  EXPECT_EQ(s.replans, 2);
-  EXPECT_EQ(s.committed, 1);
+  EXPECT_EQ(s.replans, 3);
+  EXPECT_EQ(s.committed, 2);
   EXPECT_EQ(s.missed_replans, 1);
-  ASSERT_EQ(s.replan_ms.size(), 1u);
+  ASSERT_EQ(s.replan_ms.size(), 1u) << "the standstill plan counted as a re-plan at lift-off";
+  ASSERT_EQ(s.standstill_plan_ms.size(), 1u);
+  EXPECT_NEAR(s.standstill_plan_ms[0], 6000.0, 1e-9);
   EXPECT_NEAR(s.replan_ms[0], 66.0, 1e-9);
   EXPECT_NEAR(s.segmentation_ms[0], 40.0, 1e-9);
   EXPECT_NEAR(s.planning_ms[0], 20.0, 1e-9);

@@ -99,7 +99,11 @@ RunSummary summarize_log(const std::string& log_path, int last_snapshots) {
         const auto msg = event.decode<foothold::replan_latency_t>();
         ++s.replans;
         if (msg.outcome == foothold::replan_latency_t::OUTCOME_MISSED_DEADLINE) ++s.missed_replans;
-        if (msg.outcome == foothold::replan_latency_t::OUTCOME_COMMITTED) {
+        if (msg.outcome == foothold::replan_latency_t::OUTCOME_COMMITTED && msg.for_step_index < 0) {
+          // A plan from a standstill: the first waits for the first LIDAR sweep (seconds).
+          ++s.committed;
+          s.standstill_plan_ms.push_back(ms_between(msg.liftoff_utime, msg.commit_utime));
+        } else if (msg.outcome == foothold::replan_latency_t::OUTCOME_COMMITTED) {
           ++s.committed;
           s.replan_ms.push_back(ms_between(msg.liftoff_utime, msg.commit_utime));
           s.snapshot_ms.push_back(ms_between(msg.liftoff_utime, msg.snapshot_utime));

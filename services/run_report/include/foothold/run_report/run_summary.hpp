@@ -40,7 +40,9 @@ struct RunSummary {
   int replans = 0;
   int missed_replans = 0;
   int committed = 0;
+  // Re-plans at lift-off (what continuous walking waits for), by stage.
   std::vector<double> replan_ms, snapshot_ms, segmentation_ms, planning_ms, commit_ms;
+  std::vector<double> standstill_plan_ms;  // plans from a standstill (the robot waits, nothing is missed)
   std::vector<double> regions_per_snapshot;
   std::vector<std::string> replan_failures;  // detail of the re-plans that did not commit
   // For the picture
