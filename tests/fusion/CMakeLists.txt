@@ -16,4 +16,7 @@ if(TARGET foothold_multisense_sim AND TARGET foothold_stereo_filter)
   foothold_add_gtest(test_fusion_ridge SOURCES test_fusion_ridge.cpp
     LIBS foothold_fusion foothold_multisense_sim foothold_stereo_filter foothold_common
     TIMEOUT 60)
+  foothold_add_gtest(test_fusion_stairs SOURCES test_fusion_stairs.cpp
+    LIBS foothold_fusion foothold_multisense_sim foothold_stereo_filter foothold_common
+    TIMEOUT 60)
 endif()

@@ -643,6 +643,34 @@ void TsdfFusion::extract_surface_W(std::vector<Eigen::Vector3f>* points_W) {
   for (auto& list : surface_per_thread_) list.clear();
   const int slots = volume_.block_count();
   constexpr int kSlotsPerTask = 64;
+  constexpr int kAxisStride[3] = {1, kSide, kSide * kSide};
+  // The neighbour of voxel a (world index g, index `local` inside its block) one step along
+  // `axis` in direction dir (+1 / -1); nullptr outside the volume.
+  const auto neighbour = [&](const Voxel& a, const Eigen::Vector3i& g, const int local[3], int axis,
+                             int dir) -> const Voxel* {
+    const int next = local[axis] + dir;
+    if (next >= 0 && next < kSide) return &a + dir * kAxisStride[axis];
+    Eigen::Vector3i n = g;
+    n[axis] += dir;
+    return volume_.voxel(n);
+  };
+  // True when one of the four horizontal neighbours of voxel g has a zero crossing along z
+  // (between seen voxels, levels g.z() - 1 .. g.z() + 1) within half a voxel of z (voxel units).
+  const auto column_crossing_near = [&](const Eigen::Vector3i& g, float z) {
+    static constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+    for (int n = 0; n < 4; ++n) {
+      for (int level = g.z() - 1; level <= g.z(); ++level) {
+        const Voxel* lo = volume_.voxel(Eigen::Vector3i(g.x() + kDx[n], g.y() + kDy[n], level));
+        const Voxel* hi = volume_.voxel(Eigen::Vector3i(g.x() + kDx[n], g.y() + kDy[n], level + 1));
+        if (lo == nullptr || hi == nullptr || lo->weight < min_weight || hi->weight < min_weight) continue;
+        const float f_lo = lo->tsdf(), f_hi = hi->tsdf();
+        if (!(f_lo < 0.0f && f_hi >= 0.0f)) continue;
+        const float crossing = static_cast<float>(level) + 0.5f + f_lo / (f_lo - f_hi);
+        if (std::abs(crossing - z) <= 0.5f) return true;
+      }
+    }
+    return false;
+  };
   pool_.parallel_for((slots + kSlotsPerTask - 1) / kSlotsPerTask, [&](int task, int thread) {
     std::vector<Eigen::Vector3f>& out = surface_per_thread_[static_cast<std::size_t>(thread)];
     const int end = std::min(slots, (task + 1) * kSlotsPerTask);
@@ -657,26 +685,45 @@ void TsdfFusion::extract_surface_W(std::vector<Eigen::Vector3f>* points_W) {
             if (a.weight < min_weight) continue;
             const Eigen::Vector3i g = g0 + Eigen::Vector3i(i, j, k);
             const int local[3] = {i, j, k};
+            const float fa = a.tsdf();
             for (int axis = 0; axis < 3; ++axis) {
-              const Voxel* b;
-              if (local[axis] + 1 < kSide) {
-                b = &a + (axis == 0 ? 1 : axis == 1 ? kSide : kSide * kSide);
-              } else {
-                Eigen::Vector3i n = g;
-                ++n[axis];
-                b = volume_.voxel(n);
-                if (b == nullptr) continue;
+              const Voxel* b = neighbour(a, g, local, axis, +1);
+              const bool b_seen = b != nullptr && b->weight >= min_weight;
+              if (b_seen) {
+                const float fb = b->tsdf();
+                // A surface changes the distance by about a voxel between neighbours (more at
+                // grazing views); a bigger jump is a silhouette: free space seen past an edge
+                // beside the inside of the object.
+                if ((fa >= 0.0f) != (fb >= 0.0f) && std::abs(fa - fb) * truncation_max <= max_jump_m) {
+                  Eigen::Vector3f p = (g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * s;
+                  p[axis] += s * fa / (fa - fb);
+                  out.push_back(p);
+                }
               }
-              const float fa = a.tsdf(), fb = b->tsdf();
-              if (b->weight < min_weight || (fa >= 0.0f) == (fb >= 0.0f)) continue;
-              // A surface changes the distance by about a voxel between neighbours (more at
-              // grazing views); a bigger jump is a silhouette: free space seen past an edge
-              // beside the inside of the object.
-              if (std::abs(fa - fb) * truncation_max > max_jump_m) continue;
-              Eigen::Vector3f p = (g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * s;
-              p[axis] += s * fa / (fa - fb);
-              out.push_back(p);
             }
+            // The edge of what was seen: at the border of a view (the image's edge, the
+            // shadow of a step's nose) the voxel just above a surface is observed while the
+            // one just below it projects outside the image or behind the occluder and never
+            // is, so no pair finds the crossing and the surface ends a voxel short of where
+            // it was seen (2 cm of a stair tread's back, issue 11). Such a voxel, above a
+            // surface and within a voxel of it, whose neighbour above is a voxel further out
+            // (a surface facing up), continues the field down to the crossing, where a
+            // neighbouring column has its crossing at the same height: the fused surface
+            // goes on by one voxel. Only upward, the tops the planner stands on; carved
+            // voxels inside a block beside a silhouette are positive too, but lie a voxel or
+            // more below the block's top.
+            if (fa <= 0.0f || fa * truncation_max > s) continue;
+            const Voxel* above = neighbour(a, g, local, 2, +1);
+            const Voxel* below = neighbour(a, g, local, 2, -1);
+            if (above == nullptr || above->weight < min_weight || (below != nullptr && below->weight >= min_weight))
+              continue;
+            const float rise = (above->tsdf() - fa) * truncation_max;  // metres per voxel
+            if (!(rise >= 0.5f * s && rise <= 1.5f * s) || fa * truncation_max > rise) continue;
+            const float z = static_cast<float>(g.z()) + 0.5f - fa * truncation_max / rise;  // voxels
+            if (!column_crossing_near(g, z)) continue;
+            Eigen::Vector3f p = (g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * s;
+            p.z() = z * s;
+            out.push_back(p);
           }
     }
   });

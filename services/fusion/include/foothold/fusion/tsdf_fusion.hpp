@@ -163,8 +163,11 @@ class TsdfFusion {
 
   /// Every surface point the volume holds, world frame: one point per zero crossing between
   /// two neighbouring voxels (along x, y and z) that both have weight >= min_weight and lie
-  /// within the truncation band, placed by linear interpolation. Unlike a raycast this keeps
-  /// what the camera no longer sees (the blocks under the feet). *points_W is overwritten.
+  /// within the truncation band, placed by linear interpolation. Where a top was seen only from
+  /// above (the voxel under it unseen, at the border of every view that saw it), the crossing
+  /// is continued from the two voxels above it, at most one voxel down and only level with a
+  /// neighbouring column's crossing. Unlike a raycast this keeps what the camera no longer sees
+  /// (the blocks under the feet). *points_W is overwritten.
   void extract_surface_W(std::vector<Eigen::Vector3f>* points_W);
 
  private:
