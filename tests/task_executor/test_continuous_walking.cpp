@@ -253,53 +253,6 @@ TEST(ContinuousWalking, AFailedReplanPreparesTheQueuedPlansNextStance) {
   EXPECT_EQ(stack.prepared.size(), 2u) << "prepared a stance the robot is not walking to";
 }
 
-// The soles offered as regions stay where a foot first stood while it steps in place: the
-// goal cost may not walk it forward a slack centimetre per step (off a stair nose).
-TEST(ContinuousWalking, ASoleStaysWhereTheFootFirstStoodWhileItStepsInPlace) {
-  FakeStack stack;
-  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
-  task.start(stack);
-  const auto sole_rows = [&](std::size_t request, bool right) {
-    // The two sole regions follow the segmented ground (one region), left then right.
-    const drc::iris_region_t& r = stack.plan_requests[request].iris_regions[right ? 2 : 1];
-    return std::make_pair(r.lin_con.A, r.lin_con.b);
-  };
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  tick(task, stack);
-  stack.regions_by_id[1] = flat_ground();
-  tick(task, stack);
-  ASSERT_EQ(stack.plan_requests.size(), 1u);
-  ASSERT_EQ(stack.plan_requests[0].iris_regions.size(), 3u) << "the ground and the two soles";
-  stack.replies[stack.plan_requests[0].utime] = PlanReply{};  // nothing planned: it stands and tries again
-  tick(task, stack);
-
-  // The left foot now stands 8 mm further on (stepped in place): its sole region has not moved.
-  Stance crept = stance_at(0.0);
-  crept.left_W = make_isometry(0.008, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, crept, true, false, -1, 0.0};
-  tick(task, stack, 60);
-  ASSERT_EQ(stack.segmentation_requests, 2);
-  EXPECT_NEAR(stack.requested[1].translation().x(), 0.004, 1e-9) << "not the crept stance's request";
-  stack.regions_by_id[2] = flat_ground();
-  tick(task, stack);
-  ASSERT_EQ(stack.plan_requests.size(), 2u);
-  EXPECT_EQ(sole_rows(1, false), sole_rows(0, false)) << "the left sole region followed the creep";
-  EXPECT_EQ(sole_rows(1, true), sole_rows(0, true));
-
-  // A foot 5 cm away stands somewhere new: its region goes with it.
-  stack.replies[stack.plan_requests[1].utime] = PlanReply{};
-  tick(task, stack);
-  Stance moved = stance_at(0.0);
-  moved.left_W = make_isometry(0.05, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, moved, true, false, -1, 0.0};
-  tick(task, stack, 60);
-  ASSERT_EQ(stack.segmentation_requests, 3);
-  stack.regions_by_id[3] = flat_ground();
-  tick(task, stack);
-  ASSERT_EQ(stack.plan_requests.size(), 3u);
-  EXPECT_NE(sole_rows(2, false), sole_rows(0, false));
-}
-
 TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

@@ -24,8 +24,6 @@ void ContinuousWalkTask::start(Stack& stack) {
   start_utime_ = stack.now_utime();
   last_attempt_utime_ = 0;
   consecutive_failures_ = 0;
-  sole_anchor_[0].reset();
-  sole_anchor_[1].reset();
   stack.say("continuous walking toward (" + std::to_string(goal_xy_.x()) + ", " + std::to_string(goal_xy_.y()) + ")");
 }
 
@@ -141,7 +139,7 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
                   "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
     return;
   }
-  for (auto& sole : stance_iris_regions(anchored_soles(event_.expected), yaw_of(goal_W.linear()), planning_)) {
+  for (auto& sole : stance_iris_regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
     iris.push_back(std::move(sole));
   }
   for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
@@ -178,26 +176,6 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
   record_.commit_utime = stack.now_utime();
   record_.n_steps = reply.plan.num_steps;
   finish_replan(stack, Outcome::OUTCOME_COMMITTED, "committed " + std::to_string(reply.plan.num_steps) + " steps");
-}
-
-Stance ContinuousWalkTask::anchored_soles(const Stance& stance) {
-  // A sole region is the sole plus 1 cm, so that the planner has room for a foot centre.
-  // Recentred on every landing, it let the goal cost move a foot stepping in place forward
-  // by up to that centimetre per step: on the stereo stairs the feet crept 2 cm past a
-  // tread's nose in eight steps in place and one landed at 88.5 % support. Anchored where
-  // the foot first stood, the creep is bounded by the centimetre.
-  constexpr double kSoleAnchor_m = 0.02;
-  Stance out = stance;
-  for (const bool right : {false, true}) {
-    Eigen::Isometry3d& foot = right ? out.right_W : out.left_W;
-    std::optional<Eigen::Isometry3d>& anchor = sole_anchor_[right ? 1 : 0];
-    if (anchor && (anchor->translation() - foot.translation()).norm() <= kSoleAnchor_m) {
-      foot = *anchor;
-    } else {
-      anchor = foot;
-    }
-  }
-  return out;
 }
 
 void ContinuousWalkTask::prepare_next(Stack& stack) const {

@@ -8,7 +8,6 @@
 #include <Eigen/Core>
 
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,9 +51,6 @@ class ContinuousWalkTask : public Task {
   bool at_goal(const Stance& stance) const;
   /// Tells segmentation the stance of the next lift-off, when the queued plan says it.
   void prepare_next(Stack& stack) const;
-  /// The stance whose soles are offered to the planner as regions (stance_iris_regions):
-  /// each foot where it first stood while it stays within kSoleAnchor_m of that place.
-  Stance anchored_soles(const Stance& stance);
 
   Eigen::Vector2d goal_xy_;
   double goal_tolerance_m_;
@@ -75,7 +71,6 @@ class ContinuousWalkTask : public Task {
   std::vector<drc::footstep_t> queued_;
   std::size_t queued_next_ = 0;
   // Lift-off to lift-off of consecutive queued steps (0: not seen yet), to expect the next.
-  std::optional<Eigen::Isometry3d> sole_anchor_[2];  // left, right
   int64_t last_liftoff_utime_ = 0;
   int64_t step_period_us_ = 0;
   int replans_ = 0;
