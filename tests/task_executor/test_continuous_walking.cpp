@@ -49,6 +49,32 @@ void tick(ContinuousWalkTask& task, FakeStack& stack, int n = 1) {
   }
 }
 
+// Standing at 0 on flat ground: the first plan (left to 0.25, right to 0.5) committed.
+void commit_first_plan(ContinuousWalkTask& task, FakeStack& stack) {
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  tick(task, stack);
+  stack.regions_by_id[1] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 1u);
+  EXPECT_TRUE(stack.prepared.empty()) << "nothing to prepare before a plan is committed";
+  stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);
+  tick(task, stack);
+  ASSERT_EQ(stack.committed.size(), 1u);
+}
+
+// Its first step lifts off: the bridge expects the left foot at 0.25 beside the right at 0.
+Stance left_lifts_off(ContinuousWalkTask& task, FakeStack& stack) {
+  drc::plan_status_t executing{};
+  executing.execution_status = drc::plan_status_t::EXECUTING;
+  stack.status = executing;
+  Stance expected = stance_at(0.0);
+  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
+  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
+  tick(task, stack);
+  return expected;
+}
+
 TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
@@ -159,25 +185,11 @@ TEST(ContinuousWalking, TheRegionAFootWasPlannedOnGoesWithTheNextRequest) {
 TEST(ContinuousWalking, EachCommitPreparesTheStanceOfTheNextLiftoff) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
-  task.start(stack);
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  tick(task, stack);
-  stack.regions_by_id[1] = flat_ground();
-  tick(task, stack);
-  EXPECT_TRUE(stack.prepared.empty()) << "nothing to prepare before a plan is committed";
-  stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
-  tick(task, stack);
-  ASSERT_EQ(stack.committed.size(), 1u);
-  ASSERT_EQ(stack.prepared.size(), 1u);
+  commit_first_plan(task, stack);
+  ASSERT_EQ(stack.prepared.size(), 1u) << "one PREPARE per commit";
 
-  // The left foot lifts off: the bridge expects it at 0.25 beside the right foot at 0.
-  drc::plan_status_t executing{};
-  executing.execution_status = drc::plan_status_t::EXECUTING;
-  stack.status = executing;
-  Stance expected = stance_at(0.0);
-  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
-  tick(task, stack);
+  // The left foot lifts off: its re-plan asks for the stance prepared.
+  Stance expected = left_lifts_off(task, stack);
   ASSERT_EQ(stack.requested.size(), 2u);
   EXPECT_TRUE(stack.requested[1].isApprox(stack.prepared[0], 1e-9))
       << "prepared at " << stack.prepared[0].translation().transpose() << ", asked at "
@@ -216,22 +228,10 @@ TEST(ContinuousWalking, EachCommitPreparesTheStanceOfTheNextLiftoff) {
 TEST(ContinuousWalking, AFailedReplanPreparesTheQueuedPlansNextStance) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
-  task.start(stack);
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  tick(task, stack);
-  stack.regions_by_id[1] = flat_ground();
-  tick(task, stack);
-  stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
-  tick(task, stack);
+  commit_first_plan(task, stack);
   ASSERT_EQ(stack.prepared.size(), 1u);
 
-  drc::plan_status_t executing{};
-  executing.execution_status = drc::plan_status_t::EXECUTING;
-  stack.status = executing;
-  Stance expected = stance_at(0.0);
-  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
-  tick(task, stack);
+  const Stance expected = left_lifts_off(task, stack);
   stack.regions_by_id[2] = flat_ground();
   tick(task, stack);
   stack.replies[stack.plan_requests[1].utime] = two_step_plan(0.25, false);  // the wrong foot: rejected
