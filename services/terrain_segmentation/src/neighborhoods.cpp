@@ -74,6 +74,17 @@ __attribute__((target("avx512f"))) inline __mmask16 first_lanes(std::size_t left
   return left >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1u << left) - 1);
 }
 
+// Appends the valid lanes within the radius and not the query point itself to out_*; returns how many.
+__attribute__((target("avx512f"))) inline std::size_t keep_lanes_inside(__mmask16 valid, __m512 d_sq, __m512i index,
+                                                                        __m512 radius_sq, __m512i self,
+                                                                        float* out_d_sq, uint32_t* out_index) {
+  const __mmask16 inside =
+      _mm512_mask_cmp_ps_mask(valid, d_sq, radius_sq, _CMP_LE_OQ) & _mm512_cmpneq_epi32_mask(index, self);
+  _mm512_storeu_ps(out_d_sq, _mm512_maskz_compress_ps(inside, d_sq));
+  _mm512_storeu_si512(out_index, _mm512_maskz_compress_epi32(inside, index));
+  return static_cast<std::size_t>(__builtin_popcount(inside));
+}
+
 // keep_inside_scalar().
 __attribute__((target("avx512f"))) std::size_t keep_inside_avx512(const float* d_sq, const uint32_t* index,
                                                                   std::size_t n, float radius_sq, uint32_t self,
@@ -85,11 +96,7 @@ __attribute__((target("avx512f"))) std::size_t keep_inside_avx512(const float* d
     const __mmask16 valid = first_lanes(n - t);
     const __m512 d = _mm512_maskz_loadu_ps(valid, d_sq + t);
     const __m512i j = _mm512_maskz_loadu_epi32(valid, index + t);
-    const __mmask16 inside = _mm512_mask_cmp_ps_mask(valid, d, radius, _CMP_LE_OQ) &
-                             _mm512_cmpneq_epi32_mask(j, self_index);
-    _mm512_storeu_ps(out_d_sq + m, _mm512_maskz_compress_ps(inside, d));
-    _mm512_storeu_si512(out_index + m, _mm512_maskz_compress_epi32(inside, j));
-    m += static_cast<std::size_t>(__builtin_popcount(inside));
+    m += keep_lanes_inside(valid, d, j, radius, self_index, out_d_sq + m, out_index + m);
   }
   return m;
 }
@@ -116,11 +123,7 @@ __attribute__((target("avx512f"))) std::size_t keep_inside_ball_avx512(const flo
                                                 _mm512_maskz_mul_round_ps(valid, dy, dy, kRound), kRound);
     const __m512 d = _mm512_maskz_add_round_ps(valid, xy, _mm512_maskz_mul_round_ps(valid, dz, dz, kRound), kRound);
     const __m512i j = _mm512_maskz_loadu_epi32(valid, index + t);
-    const __mmask16 inside = _mm512_mask_cmp_ps_mask(valid, d, radius, _CMP_LE_OQ) &
-                             _mm512_cmpneq_epi32_mask(j, self_index);
-    _mm512_storeu_ps(out_d_sq + m, _mm512_maskz_compress_ps(inside, d));
-    _mm512_storeu_si512(out_index + m, _mm512_maskz_compress_epi32(inside, j));
-    m += static_cast<std::size_t>(__builtin_popcount(inside));
+    m += keep_lanes_inside(valid, d, j, radius, self_index, out_d_sq + m, out_index + m);
   }
   return m;
 }

@@ -160,36 +160,37 @@ void SegmentationService::AnswerPendingRequest() {
   if (!cloud || cloud->utime < pending_->min_cloud_utime) return;  // answered when one arrives
   const foothold::segmentation_request_t request = *pending_;
   pending_.reset();
+  std::optional<foothold::planar_region_list_t> answer;
+  if (const foothold::planar_region_list_t* prepared = PreparedAnswer(request)) answer = *prepared;
   // The prepared stance is spent either way: the next one comes with the next plan.
-  const foothold::planar_region_list_t* prepared = PreparedAnswer(request);
   prepare_.reset();
-  if (prepared) {
-    foothold::planar_region_list_t answer = *prepared;
-    answer.request_id = request.request_id;
-    prepared_.reset();
-    node_.publish(service_.output_channel, answer);
-    log::debug("request ", request.request_id, ": answered with the regions prepared for it at ", answer.utime);
+  prepared_.reset();
+  if (!answer) {
+    SegmentAndPublish(*cloud, request.request_id, to_isometry(request.stance_frame));
     return;
   }
-  prepared_.reset();
-  SegmentAndPublish(*cloud, request.request_id, to_isometry(request.stance_frame));
+  answer->request_id = request.request_id;
+  node_.publish(service_.output_channel, *answer);
+  log::debug("request ", request.request_id, ": answered with the regions prepared for it at ", answer->utime);
+}
+
+bool SegmentationService::PreparedFor(const StoredCloud* cloud) const {
+  return cloud && prepared_ && prepared_->cloud == cloud && prepared_->regions.cloud_utime == cloud->utime;
 }
 
 void SegmentationService::Prepare() {
   if (!prepare_) return;
   const StoredCloud* cloud = LatestCloud(prepare_->source);
   if (!cloud || cloud->utime < prepare_->min_cloud_utime) return;
-  if (prepared_ && prepared_->cloud == cloud && prepared_->regions.cloud_utime == cloud->utime) return;
+  if (PreparedFor(cloud)) return;
   const Eigen::Isometry3d X_WS = to_isometry(prepare_->stance_frame);
   prepared_ = Prepared{cloud, X_WS, Segment(*cloud, X_WS)};
 }
 
 const foothold::planar_region_list_t* SegmentationService::PreparedAnswer(
     const foothold::segmentation_request_t& request) const {
-  if (!prepared_) return nullptr;
   const StoredCloud* cloud = LatestCloud(request.source);
-  if (prepared_->cloud != cloud || prepared_->regions.cloud_utime != cloud->utime) return nullptr;
-  if (cloud->utime < request.min_cloud_utime) return nullptr;
+  if (!PreparedFor(cloud) || cloud->utime < request.min_cloud_utime) return nullptr;
   const Eigen::Isometry3d X_WS = to_isometry(request.stance_frame);
   const double moved_m = (X_WS.translation() - prepared_->X_WS.translation()).norm();
   const double turned_rad = Eigen::AngleAxisd(X_WS.linear().transpose() * prepared_->X_WS.linear()).angle();

@@ -78,6 +78,8 @@ class SegmentationService {
   void SegmentAndPublish(const StoredCloud& cloud, int64_t request_id, const Eigen::Isometry3d& X_WS);
   foothold::planar_region_list_t Segment(const StoredCloud& cloud, const Eigen::Isometry3d& X_WS);
   const StoredCloud* LatestCloud(int8_t request_source) const;
+  /// Whether the prepared regions are those of `cloud` as it is now.
+  bool PreparedFor(const StoredCloud* cloud) const;
   /// Segments the latest cloud for the prepared stance unless that is done already.
   void Prepare();
   /// The prepared regions, when they answer `request` (same cloud as it would get, stance
