@@ -56,6 +56,7 @@ camera:                         # left camera of the stereo pair, pinhole, no di
   cy_px: 271.5
   baseline_m: 0.07
   rate_hz: 15
+  left_jpeg_quality: 90          # CAMERA's left image as JPEG (MJPEG), as the MultiSense driver sends it; 0 = raw GRAY
   min_disparity_px: 1.0         # farther than fx*b/1 = 39 m: no match
   max_disparity_px: 128         # nearer than fx*b/128 = 0.30 m: no match
   noise:                        # sub-pixel disparity noise

@@ -148,6 +148,11 @@ cv::Mat decode_gray_image(const bot_core::image_t& image) {
     require_size(image.data.size(), static_cast<std::size_t>(std::max(0, image.size)), "data");
     cv::Mat decoded = cv::imdecode(image.data, cv::IMREAD_GRAYSCALE);
     if (decoded.empty()) throw InvalidInput("MJPEG data does not decode");
+    if (decoded.cols != image.width || decoded.rows != image.height) {
+      throw InvalidInput("MJPEG data decodes to " + std::to_string(decoded.cols) + " x " +
+                         std::to_string(decoded.rows) + ", the header says " + std::to_string(image.width) +
+                         " x " + std::to_string(image.height));
+    }
     return decoded;
   }
   if (image.pixelformat != bot_core::image_t::PIXEL_FORMAT_GRAY) {
@@ -173,6 +178,23 @@ bot_core::image_t encode_gray_image(const cv::Mat& gray, int64_t utime) {
   out.row_stride = packed.cols;
   out.pixelformat = bot_core::image_t::PIXEL_FORMAT_GRAY;
   out.data.assign(packed.data, packed.data + packed.total());
+  out.size = static_cast<int32_t>(out.data.size());
+  out.nmetadata = 0;
+  return out;
+}
+
+bot_core::image_t encode_jpeg_image(const cv::Mat& gray, int64_t utime, int quality) {
+  if (gray.type() != CV_8UC1) throw std::invalid_argument("encode_jpeg_image: need CV_8UC1");
+  if (quality < 1 || quality > 100) throw std::invalid_argument("encode_jpeg_image: quality outside 1..100");
+  bot_core::image_t out;
+  out.utime = utime;
+  out.width = gray.cols;
+  out.height = gray.rows;
+  out.row_stride = gray.cols;
+  out.pixelformat = bot_core::image_t::PIXEL_FORMAT_MJPEG;
+  if (!cv::imencode(".jpg", gray, out.data, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+    throw std::runtime_error("encode_jpeg_image: OpenCV has no JPEG encoder");
+  }
   out.size = static_cast<int32_t>(out.data.size());
   out.nmetadata = 0;
   return out;

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
       render_s += cpu_s() - t0;
       // What the service sends per frame: CAMERA (left + zipped disparity) and the true depth.
       t0 = cpu_s();
-      left = foothold::encode_gray_image(frame.left, 0);
+      const int quality = options.stereo.left_jpeg_quality;
+      left = quality > 0 ? foothold::encode_jpeg_image(frame.left, 0, quality) : foothold::encode_gray_image(frame.left, 0);
       foothold::encode_uint16_image(frame.disparity, 0, true, &disparity);
       encode_camera_s += cpu_s() - t0;
       t0 = cpu_s();

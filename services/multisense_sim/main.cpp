@@ -112,15 +112,16 @@ foothold::planar_region_list_t to_region_list(const std::vector<fm::TruthSurface
   return list;
 }
 
-// Fills CAMERA (LEFT + DISPARITY_ZIPPED) and SIM_TRUTH_DEPTH (DEPTH_MM_ZIPPED), reusing the
-// messages' buffers from frame to frame.
-void fill_camera_messages(const fm::StereoFrame& frame, int64_t utime, bot_core::images_t* camera,
-                          bot_core::images_t* depth) {
+// Fills CAMERA (LEFT, as JPEG unless the quality is 0, + DISPARITY_ZIPPED) and SIM_TRUTH_DEPTH
+// (DEPTH_MM_ZIPPED), reusing the messages' buffers from frame to frame.
+void fill_camera_messages(const fm::StereoFrame& frame, int64_t utime, int left_jpeg_quality,
+                          bot_core::images_t* camera, bot_core::images_t* depth) {
   camera->utime = utime;
   camera->n_images = 2;
   camera->image_types = {bot_core::images_t::LEFT, bot_core::images_t::DISPARITY_ZIPPED};
   camera->images.resize(2);
-  camera->images[0] = foothold::encode_gray_image(frame.left, utime);
+  camera->images[0] = left_jpeg_quality > 0 ? foothold::encode_jpeg_image(frame.left, utime, left_jpeg_quality)
+                                             : foothold::encode_gray_image(frame.left, utime);
   foothold::encode_uint16_image(frame.disparity, utime, true, &camera->images[1]);
   depth->utime = utime;
   depth->n_images = 1;
@@ -378,7 +379,7 @@ class MultisenseService {
   void publish_frame(int64_t utime) {
     const Eigen::Isometry3d X_WC = fm::left_camera_from_pelvis(options_.robot, pelvis_at(utime));
     stereo_.render(X_WC, &frame_);
-    fill_camera_messages(frame_, utime, &camera_msg_, &depth_msg_);
+    fill_camera_messages(frame_, utime, options_.stereo.left_jpeg_quality, &camera_msg_, &depth_msg_);
     node_.publish("CAMERA", camera_msg_);
     node_.publish("SIM_TRUTH_DEPTH", depth_msg_);
   }

@@ -113,5 +113,29 @@ TEST(ImageCodec, GrayImagesAndFindImage) {
   EXPECT_THROW(find_image(images, bot_core::images_t::LEFT), InvalidInput);
 }
 
+// The simulator sends its left image as JPEG, as the MultiSense driver does: a smooth image
+// comes back within a few grey levels, far smaller than raw, and a JPEG whose header
+// disagrees with the image_t's size is refused.
+TEST(ImageCodec, JpegGrayImages) {
+  cv::Mat gray(120, 160, CV_8UC1);
+  for (int r = 0; r < gray.rows; ++r) {
+    for (int c = 0; c < gray.cols; ++c) gray.at<uint8_t>(r, c) = static_cast<uint8_t>(40 + r + c / 2);
+  }
+  bot_core::image_t jpeg = encode_jpeg_image(gray, 7, 90);
+  EXPECT_EQ(jpeg.pixelformat, bot_core::image_t::PIXEL_FORMAT_MJPEG);
+  EXPECT_EQ(jpeg.size, static_cast<int32_t>(jpeg.data.size()));
+  EXPECT_LT(jpeg.data.size(), gray.total() / 4);
+  const cv::Mat decoded = decode_gray_image(jpeg);
+  ASSERT_EQ(decoded.size(), gray.size());
+  EXPECT_LE(cv::norm(decoded, gray, cv::NORM_INF), 4.0);
+  jpeg.width = 80;
+  EXPECT_THROW(decode_gray_image(jpeg), InvalidInput);
+  jpeg.width = 160;
+  jpeg.data.resize(40);
+  jpeg.size = 40;
+  EXPECT_THROW(decode_gray_image(jpeg), InvalidInput);
+  EXPECT_THROW(encode_jpeg_image(gray, 7, 0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace foothold

@@ -62,6 +62,10 @@ TEST(MultisenseService, PublishesOnScheduleFollowsThePoseAndObeysCommands) {
     ASSERT_EQ(m.n_images, 2);
     EXPECT_EQ(m.image_types[0], bot_core::images_t::LEFT);
     EXPECT_EQ(m.image_types[1], bot_core::images_t::DISPARITY_ZIPPED);
+    EXPECT_EQ(m.images[0].pixelformat, bot_core::image_t::PIXEL_FORMAT_MJPEG);
+    const cv::Mat left = foothold::decode_gray_image(m.images[0]);
+    EXPECT_EQ(left.cols, 1024);
+    EXPECT_EQ(left.rows, 544);
     const cv::Mat disparity = foothold::decode_uint16_image(m.images[1], true);
     EXPECT_EQ(disparity.cols, 1024);
     EXPECT_EQ(disparity.rows, 544);

@@ -126,6 +126,7 @@ SimOptions SimOptions::from_config(const Config& c) {
   s.cy_px = number(c, "camera.cy_px", s.cy_px, 0, s.height);
   s.baseline_m = number(c, "camera.baseline_m", s.baseline_m, 0.001, 2);
   s.rate_hz = number(c, "camera.rate_hz", s.rate_hz, 0.1, 120);
+  s.left_jpeg_quality = integer(c, "camera.left_jpeg_quality", s.left_jpeg_quality, 0, 100);
   s.min_disparity_px = number(c, "camera.min_disparity_px", s.min_disparity_px, 0.0625, 1000);
   s.max_disparity_px = number(c, "camera.max_disparity_px", s.max_disparity_px, s.min_disparity_px, 4000);
   s.sigma_min_px = number(c, "camera.noise.sigma_min_px", s.sigma_min_px, 0, 10);

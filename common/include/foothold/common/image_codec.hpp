@@ -41,6 +41,9 @@ void encode_uint16_image(const cv::Mat& image16, int64_t utime, bool zipped, bot
 cv::Mat decode_gray_image(const bot_core::image_t& image);
 /// Encodes CV_8UC1 as raw GRAY.
 bot_core::image_t encode_gray_image(const cv::Mat& gray, int64_t utime);
+/// Encodes CV_8UC1 as JPEG (pixelformat MJPEG, as the MultiSense driver sends its left
+/// image); `quality` 1..100. row_stride is the width, as for the decoded image.
+bot_core::image_t encode_jpeg_image(const cv::Mat& gray, int64_t utime, int quality);
 
 /// The first image of `type` (bot_core::images_t::LEFT, ...) or nullptr; throws InvalidInput
 /// when n_images disagrees with the arrays.

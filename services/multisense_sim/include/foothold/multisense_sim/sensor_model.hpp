@@ -74,6 +74,9 @@ struct StereoOptions {
   double fx_px = 556.0, fy_px = 556.0, cx_px = 511.5, cy_px = 271.5;
   double baseline_m = 0.07;
   double rate_hz = 15.0;
+  // CAMERA's left image goes out as JPEG at this quality, as the MultiSense driver sends it
+  // (raw, it is 557 kB of the 931 kB a frame sends; JPEG, 141 kB); 0 sends raw GRAY.
+  int left_jpeg_quality = 90;
   double min_disparity_px = 1.0;     // beyond fx * b / min (39 m): no match
   double max_disparity_px = 128.0;   // the matcher's search range: nearer is no match
   double near_clip_m = 0.05;
