@@ -25,8 +25,7 @@ fusion:
     stride_px: 12                  # one sample pixel in 12 x 12
     iterations: 5                  # Gauss-Newton steps on the fused distance field
     min_points: 150                # fewer samples on fused surface: a new view, integrated as given
-    max_correction_m: 0.025        # a frame needing more than this ...
-    max_correction_deg: 2.0        # ... or this is not integrated (one log line)
+    max_shift_m: 0.02              # a frame whose correction moves its samples this far along the surface's normal is not integrated (one log line)
     max_free_space_fraction: 0.05  # nor one with more samples than this in space seen empty
     outlier_bands: 0.9             # "in empty space": this many truncation bands in front of the surface
     reset_after_frames: 150        # this many rejected in a row restart the volume

@@ -167,6 +167,10 @@ TEST(FusionOnTheStairs, FusedTreadsReachTheirVisibleEdges) {
   // edge), three frames each.
   const StairsWalk walk = walk_the_landing(2.90, 3.40, 0.05, 3, false);
   std::printf("%d frames, %d dropped, %zu fused points\n", walk.frames, walk.dropped, walk.fused_W.size());
+  // Every pose is exact, so the frame-to-model check keeps every frame: the pose may slide
+  // along x, which treads seen from above do not constrain (it judged that slide, 2.7-4.6 cm
+  // at x 3.30, and dropped all three frames there).
+  EXPECT_EQ(walk.dropped, 0);
   const std::vector<TreadFigures> figures = tread_figures(walk);
   ASSERT_EQ(figures.size(), std::size(kTreads));
   // The landing: its nose, seen from above, where it is.

@@ -84,8 +84,7 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
   o.align_stride_px = static_cast<int>(number(c, "fusion.align.stride_px", o.align_stride_px, 1, 256));
   o.align_iterations = static_cast<int>(number(c, "fusion.align.iterations", o.align_iterations, 1, 50));
   o.align_min_points = static_cast<int>(number(c, "fusion.align.min_points", o.align_min_points, 1, 1e6));
-  o.align_max_correction_m = number(c, "fusion.align.max_correction_m", o.align_max_correction_m, 0.0, 10.0);
-  o.align_max_correction_deg = number(c, "fusion.align.max_correction_deg", o.align_max_correction_deg, 0.0, 180.0);
+  o.align_max_shift_m = number(c, "fusion.align.max_shift_m", o.align_max_shift_m, 0.0, 10.0);
   o.align_max_free_space_fraction =
       number(c, "fusion.align.max_free_space_fraction", o.align_max_free_space_fraction, 0.0, 1.0);
   o.align_outlier_bands = number(c, "fusion.align.outlier_bands", o.align_outlier_bands, 0.1, 10.0);

@@ -86,8 +86,9 @@ FrameOutcome StereoFusion::fuse(const Eigen::Isometry3d& X_WC, const std::string
     if (!a.consistent) {
       std::ostringstream reason;
       reason << std::fixed << std::setprecision(1) << "disagrees with the fused surface (" << 100.0 * a.free_space_fraction << " % of " << a.points
-             << " samples in fused free space after a correction of " << 100.0 * a.correction_m << " cm, "
-             << a.correction_deg << " deg): is its pose that of the image?";
+             << " samples in fused free space after a correction that moves them " << 100.0 * a.shift_m
+             << " cm along the surface: " << 100.0 * a.correction_m << " cm, " << a.correction_deg
+             << " deg): is its pose that of the image?";
       if (++rejected_in_row_ < fusion_.options().align_reset_after) {
         FrameOutcome dropped = drop(frame_name, reason.str());
         dropped.align = a;

@@ -122,6 +122,7 @@ AlignResult TsdfFusion::align(const cv::Mat& depth_m, const Eigen::Isometry3d& X
         J.tail<3>() = grad.cast<double>();
         acc.H.selfadjointView<Eigen::Upper>().rankUpdate(J, static_cast<double>(w));
         acc.b += (static_cast<double>(w) * r) * J;
+        acc.weight_sum += w;
       }
     });
     AlignSums sum;
@@ -133,6 +134,7 @@ AlignResult TsdfFusion::align(const cv::Mat& depth_m, const Eigen::Isometry3d& X
       sum.free_space += a.free_space;
       sum.inlier_sq += a.inlier_sq;
       sum.inliers += a.inliers;
+      sum.weight_sum += a.weight_sum;
     }
     const Matrix6d full = sum.H.selfadjointView<Eigen::Upper>();
     sum.H = full;
@@ -162,7 +164,8 @@ AlignResult TsdfFusion::align(const cv::Mat& depth_m, const Eigen::Isometry3d& X
     ++result.iterations;
     if (step.tail<3>().norm() < 1e-4 && angle < 1e-4) break;
   }
-  last = pass(false);
+  // The normal equations at the refined pose: the correction's effect on the samples.
+  last = pass(true);
   result.points = last.points;
   result.judged = last.points >= options_.align_min_points;
   if (result.judged) {
@@ -173,9 +176,11 @@ AlignResult TsdfFusion::align(const cv::Mat& depth_m, const Eigen::Isometry3d& X
     result.correction_m = (t - X_WC_guess.translation()).norm();
     result.correction_deg = Eigen::AngleAxisd(X.linear() * X_WC_guess.linear().transpose()).angle() * 180.0 / M_PI;
     result.free_space_fraction = static_cast<double>(last.free_space) / last.points;
+    if (last.weight_sum > 0.0) {
+      result.shift_m = std::sqrt(std::max(0.0, total.dot(last.H * total)) / last.weight_sum);
+    }
     result.rms_m = last.inliers > 0 ? std::sqrt(last.inlier_sq / last.inliers) : 0.0;
-    result.consistent = result.correction_m <= options_.align_max_correction_m &&
-                        result.correction_deg <= options_.align_max_correction_deg &&
+    result.consistent = result.shift_m <= options_.align_max_shift_m &&
                         result.free_space_fraction <= options_.align_max_free_space_fraction;
   }
   result.ms = stopwatch.elapsed_ms();

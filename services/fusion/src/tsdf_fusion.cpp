@@ -38,7 +38,7 @@ const FusionOptions& checked(const FusionOptions& o) {
   if (o.block_sample_stride_px < 1 || o.raycast_stride_px < 1)
     throw std::invalid_argument("fusion: strides must be >= 1 pixel");
   if (o.align_stride_px < 1 || o.align_iterations < 0 || o.align_min_points < 1 || o.align_reset_after < 1 ||
-      !(o.align_max_correction_m >= 0.0) || !(o.align_max_correction_deg >= 0.0) ||
+      !(o.align_max_shift_m >= 0.0) ||
       !(o.align_max_free_space_fraction >= 0.0) || !(o.align_outlier_bands > 0.0))
     throw std::invalid_argument("fusion: alignment strides, counts and limits must be positive");
   if (!std::isfinite(o.lookahead_m) || !std::isfinite(o.center_below_camera_m) ||

@@ -77,9 +77,12 @@ struct FusionOptions {
   /// Samples needed on observed surface for the frame to be judged (fewer: a new view,
   /// integrated as given).
   int align_min_points = 150;
-  /// Corrections beyond these are not believed: the frame is not integrated.
-  double align_max_correction_m = 0.025;
-  double align_max_correction_deg = 2.0;
+  /// A frame whose correction moves its samples further than this along the fused surface's
+  /// normal (AlignResult::shift_m) is not integrated. Only what the view constrains counts:
+  /// the pose change itself is free to drift along a floor or along treads seen from above
+  /// (up to 4.6 cm on the stairs' landing with exact poses), where it moves no sample. Exact
+  /// poses shift by at most 0.8 cm there; a frame taken 6 cm behind its pose, by 4.8 cm.
+  double align_max_shift_m = 0.02;
   /// After alignment, the fraction of judged samples that lie more than
   /// `align_outlier_bands` of their truncation band in front of the fused surface, inside
   /// space the volume has seen empty, may be at most this; a frame above it contradicts what
@@ -115,6 +118,10 @@ struct AlignResult {
   bool judged = false;        // points >= align_min_points
   bool consistent = true;     // judged and within the limits, or not judged
   double correction_m = 0.0, correction_deg = 0.0;  // refined pose against the given one
+  // How far the correction moves the samples along the fused surface's normal (weighted
+  // rms, metres): its part in the directions the view constrains. Sliding along a floor, or
+  // along treads seen only from above, moves nothing.
+  double shift_m = 0.0;
   double free_space_fraction = 0.0;  // judged samples in fused free space (after alignment)
   double rms_m = 0.0;         // residual of the inlier samples after alignment
   int iterations = 0;
@@ -223,11 +230,12 @@ class TsdfFusion {
     int free_space = 0;  // of those, far in front of the fused surface
     int inliers = 0;
     double inlier_sq = 0.0;
+    double weight_sum = 0.0;  // of the samples in H
     void clear() {
       H.setZero();
       b.setZero();
       points = free_space = inliers = 0;
-      inlier_sq = 0.0;
+      inlier_sq = weight_sum = 0.0;
     }
   };
   std::vector<AlignSums> align_sums_;
