@@ -155,8 +155,9 @@ class TsdfFusion {
   /// with a Huber weight and a small prior toward the guess (directions the view does not
   /// constrain, such as sliding along flat ground, stay where the guess put them). Only
   /// samples whose 8 trilinear corners have weight >= min_weight count. The result is
-  /// `consistent` unless enough samples were judged and the correction exceeds the
-  /// align_max_correction limits or too many samples still lie in fused free space.
+  /// `consistent` unless enough samples were judged and the correction moves them more
+  /// than align_max_shift_m along the surface (shift_m) or too many samples still lie in
+  /// fused free space.
   /// Reads the volume only.
   AlignResult align(const cv::Mat& depth_m, const Eigen::Isometry3d& X_WC_guess);
 
