@@ -168,35 +168,38 @@ cv::Mat decode_gray_image(const bot_core::image_t& image) {
   return out;
 }
 
-bot_core::image_t encode_gray_image(const cv::Mat& gray, int64_t utime) {
-  if (gray.type() != CV_8UC1) throw std::invalid_argument("encode_gray_image: need CV_8UC1");
-  cv::Mat packed = gray.isContinuous() ? gray : gray.clone();
-  bot_core::image_t out;
-  out.utime = utime;
-  out.width = packed.cols;
-  out.height = packed.rows;
-  out.row_stride = packed.cols;
-  out.pixelformat = bot_core::image_t::PIXEL_FORMAT_GRAY;
-  out.data.assign(packed.data, packed.data + packed.total());
-  out.size = static_cast<int32_t>(out.data.size());
-  out.nmetadata = 0;
-  return out;
-}
+namespace {
 
-bot_core::image_t encode_jpeg_image(const cv::Mat& gray, int64_t utime, int quality) {
-  if (gray.type() != CV_8UC1) throw std::invalid_argument("encode_jpeg_image: need CV_8UC1");
-  if (quality < 1 || quality > 100) throw std::invalid_argument("encode_jpeg_image: quality outside 1..100");
+// An 8-bit image_t of the matrix's size (row_stride = width) whose data the caller fills.
+bot_core::image_t gray_header(const cv::Mat& gray, int64_t utime, int32_t pixelformat, const char* caller) {
+  if (gray.type() != CV_8UC1) throw std::invalid_argument(std::string(caller) + ": need CV_8UC1");
   bot_core::image_t out;
   out.utime = utime;
   out.width = gray.cols;
   out.height = gray.rows;
   out.row_stride = gray.cols;
-  out.pixelformat = bot_core::image_t::PIXEL_FORMAT_MJPEG;
+  out.pixelformat = pixelformat;
+  out.nmetadata = 0;
+  return out;
+}
+
+}  // namespace
+
+bot_core::image_t encode_gray_image(const cv::Mat& gray, int64_t utime) {
+  bot_core::image_t out = gray_header(gray, utime, bot_core::image_t::PIXEL_FORMAT_GRAY, "encode_gray_image");
+  const cv::Mat packed = gray.isContinuous() ? gray : gray.clone();
+  out.data.assign(packed.data, packed.data + packed.total());
+  out.size = static_cast<int32_t>(out.data.size());
+  return out;
+}
+
+bot_core::image_t encode_jpeg_image(const cv::Mat& gray, int64_t utime, int quality) {
+  bot_core::image_t out = gray_header(gray, utime, bot_core::image_t::PIXEL_FORMAT_MJPEG, "encode_jpeg_image");
+  if (quality < 1 || quality > 100) throw std::invalid_argument("encode_jpeg_image: quality outside 1..100");
   if (!cv::imencode(".jpg", gray, out.data, {cv::IMWRITE_JPEG_QUALITY, quality})) {
     throw std::runtime_error("encode_jpeg_image: OpenCV has no JPEG encoder");
   }
   out.size = static_cast<int32_t>(out.data.size());
-  out.nmetadata = 0;
   return out;
 }
 
