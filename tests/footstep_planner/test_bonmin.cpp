@@ -85,6 +85,12 @@ TEST(Bonmin, SteppingStonesSameOptimumAsFastPath) {
   if (!bonmin.steps.empty()) expect_refinement_sound(p, params, bonmin);
 }
 
+TEST(Bonmin, StairsSameOptimumAsFastPath) {
+  // One 0.15 m tread between the floor and a landing: the fast path bounds the height
+  // changes of open steps over sequences of flat regions rather than in its QP.
+  expect_same_optimum(scenes::stairs(1, 0.15, false), small_params(5));
+}
+
 TEST(Bonmin, UpperBoundProvesTheFastPlanNearOptimal) {
   const Problem p = scenes::flat(0.6, 0.3, 0.3);
   const PlannerParams params = small_params(4);

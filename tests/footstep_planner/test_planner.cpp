@@ -388,3 +388,40 @@ TEST(Planner, SevenByFourStonesAreProvenWithinANodeBudget) {
   EXPECT_LE(plan.gap, params.relative_gap);
   EXPECT_LE(plan.nodes, 1500);
 }
+
+TEST(Planner, StairsAreProvenWithinANodeBudget) {
+  // Every tread is flat, so while a step's region is open its height-change cost is bounded
+  // over the sequences of treads the steps can use (a step climbs at most one 0.15 m tread)
+  // instead of by the QP's ramp between them: proven in about 3 000 nodes each way (5 252 up
+  // and 4 969 down before). Bonmin checks the same bound on a smaller staircase.
+  for (bool down : {false, true}) {
+    const Problem p = scenes::stairs(4, 0.15, down);
+    PlannerParams params = test_params();
+    params.timeout_s = 30.0;  // the node count is what is asserted
+    const Plan plan = plan_footsteps(p, params);
+    expect_reaches_goal(p, params, plan);
+    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << (down ? "down: " : "up: ") << plan.message;
+    EXPECT_LE(plan.gap, params.relative_gap);
+    EXPECT_LE(plan.nodes, 3600) << (down ? "down" : "up");
+  }
+}
+
+TEST(Planner, TiltedBlocksAndStonesAreProvenWithinANodeBudget) {
+  // Steps with more than three candidate regions (blocks, stones) are branched on their
+  // region before their yaw sector, so a block or stone that cannot win is pruned once
+  // rather than once per sector: the tilted blocks proven in about 2 250 nodes (4 247 at
+  // the start of this pass), the 4 × 3 stones in about 530 (998).
+  const std::pair<Problem, long> cases[] = {
+      {scenes::tilted_blocks(10 * M_PI / 180), 3000},
+      {scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05), 700},
+  };
+  for (const auto& [p, budget] : cases) {
+    PlannerParams params = test_params();
+    params.timeout_s = 30.0;  // the node count is what is asserted
+    const Plan plan = plan_footsteps(p, params);
+    expect_reaches_goal(p, params, plan);
+    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
+    EXPECT_LE(plan.gap, params.relative_gap);
+    EXPECT_LE(plan.nodes, budget) << p.regions.size() << " regions";
+  }
+}

@@ -61,11 +61,20 @@ void expect_proven_within(const std::string& name, long node_budget) {
 TEST(WalkRequests, GoalPastTheRampsEndIsProvenWithinANodeBudget) { expect_proven_within("request_07", 3000); }
 
 // The carrot on the peak's ridge band (no region under the stance centre, one foot on each
-// half reachable): 6 steps, cost 95.01, proven before in 6 310 nodes; now about 1 600.
-TEST(WalkRequests, GoalOnThePeaksRidgeIsProvenWithinANodeBudget) { expect_proven_within("request_11", 3000); }
+// half reachable): 6 steps, cost 95.01, proven before the goal bound in 6 310 nodes, with it
+// in 1 573; now, its many candidate regions branched on before their sectors, in about 1 050.
+TEST(WalkRequests, GoalOnThePeaksRidgeIsProvenWithinANodeBudget) { expect_proven_within("request_11", 1300); }
 
-// Before the ramp (goal on no region after the margins): 8 927 nodes before, about 620 now.
+// Before the ramp (goal on no region after the margins): 8 927 nodes before, about 580 now.
 TEST(WalkRequests, GoalBeforeTheRampIsProvenWithinANodeBudget) { expect_proven_within("request_03", 1200); }
+
+// The last request (goal reachable, optimum 0.888): its flat regions' height changes are
+// bounded over the sequences of regions the open steps can use: 794 nodes before, about 460.
+TEST(WalkRequests, LastRequestIsProvenWithinANodeBudget) { expect_proven_within("request_26", 620); }
+
+// A carrot on a region the stance cannot be centred on (optimum 20.66): 2 144 nodes before,
+// about 1 350 now.
+TEST(WalkRequests, GoalOffTheStanceCentreIsProvenWithinANodeBudget) { expect_proven_within("request_20", 1800); }
 
 // Each step budget's plans include the smaller budgets' plans, so the optimum can only fall
 // as the budget grows; each budget prunes with bounds of its own, so this also checks that

@@ -24,8 +24,11 @@
 // arc over every sector a child may pick; reach uses the same (c, s), plus the reach set's
 // support over the yaw interval. Every child's feasible set lies inside its parent's, so
 // the QP optimum (and, before convergence, the QP's dual bound) is a valid lower bound.
-// Beside it, Search::goal_pose_bound bounds the last two feet's goal terms by where the
-// regions they may use let a whole sole stand, without a QP; a node takes the larger.
+// The height changes of open steps on flat regions are left out of the QP and bounded
+// instead over the sequences of regions the steps may use (Search::region_sequence_bound),
+// exactly as a staircase's treads impose them; the sum stays a lower bound. Beside it, the
+// same sequences bound the last two feet's goal terms by where their regions let a whole
+// sole stand, plus every height change, without a QP; a node takes the larger.
 // Goals on a region are checked first against the region graph (unreachable or needing
 // more than max_steps: infeasible at once; fewer steps than the graph allows: skipped).
 #include "foothold/footstep_planner/planner.hpp"
@@ -48,7 +51,13 @@ enum Quantity { kX = 0, kY, kZ, kYaw, kC, kS };
 constexpr int kPolygonSides = 16;
 constexpr int kUnassigned = INT_MIN;
 constexpr int kFinalFirstRegions = 24;
-constexpr double kGoalYawPiece = 0.1;  // rad, see Search::goal_pose_bound
+constexpr double kGoalYawPiece = 0.1;  // rad, see Search::region_goal_least
+// A step with more candidate regions than this is branched on its region before its sector
+// (Search::children). Measured: with 1 or 2 the stairs' treads (2-3 candidates) took 14 %
+// fewer nodes but no less CPU time; with 3, 5 or 8 the stairs were unchanged and the tilted
+// blocks took 2 247, 2 564 and 3 019 nodes (3 425 without).
+constexpr int kRegionsFirst = 3;
+constexpr double kFlatRegionM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
 const double kInf = std::numeric_limits<double>::infinity();
 
 struct Assignment {
@@ -324,8 +333,9 @@ class Search {
     return start_[f == Foot::kLeft ? 0 : 1];
   }
 
-  /// Builds the node's QP. Returns false when a step has no candidate region left, or when
-  /// goal_bound() alone reaches `prune_at` (then the QP is left unbuilt).
+  /// Builds the node's QP. Returns false when a step has no candidate region left (or no
+  /// chain of them from the start), or when goal_bound() alone reaches `prune_at` (then the
+  /// QP is left unbuilt). The node's bound is the QP's plus constant().
   bool build(const SubProblem& sp, const std::vector<Assignment>& as, BandedQp& qp, double prune_at = kInf) {
     const int n = sp.n;
     qp.reset(kNv * n, 2 * kNv - 1);
@@ -388,18 +398,15 @@ class Search {
         intervals_[j] = {lo, hi};
       }
     }
-    // The goal bound first: a node it prunes costs no QP assembly.
+    // The bound over region sequences first: a node it prunes costs no QP assembly.
     for (int j = 1, done = 0; j <= n; ++j) {
       from_[j] = done;
       if (as[j - 1].region >= 0 && as[j - 1].sector != kUnassigned) done = j;
     }
-    goal_bound_ = constant_;
-    if (n == 1) goal_bound_ += fixed_goal_cost(sp);
-    for (int j = std::max(1, n - 1); j <= n; ++j) {
-      goal_least_[n - j] = goal_pose_bound(sp, as, j);
-      goal_bound_ += goal_least_[n - j];
-    }
+    if (!region_sequence_bound(sp, as, prune_at)) return false;
+    goal_bound_ = constant_ + (n == 1 ? fixed_goal_cost(sp) : 0.0) + sequence_all_;
     if (goal_bound_ >= prune_at) return false;
+    constant_ += height_split_;
 
     for (int j = 1; j <= n; ++j) {
       const Foot foot = foot_of(sp, j);
@@ -603,12 +610,12 @@ class Search {
       axpy(ryaw, -1, sp, j - 1, kYaw);
       qp.add_square(rx, wt[0]);
       qp.add_square(ry, wt[1]);
-      qp.add_square(rz, wt[2]);
+      if (!height_in_bound_[j]) qp.add_square(rz, wt[2]);
       qp.add_square(ryaw, wt[5]);
       if (a.region >= 0 && a.sector != kUnassigned) last = j;
     }
     // Goal terms on the last two feet. A foot whose region is open pays at least the least
-    // goal cost on the regions it may use (goal_pose_bound) whatever the QP does. When that
+    // goal cost on the regions it may use (region_goal_least) whatever the QP does. When that
     // is what a goal_tolerance_m miss costs or more, it replaces the foot's goal terms as a
     // constant: the QP would let them vanish anywhere in the hull of the candidates (a goal
     // beside a gap, as the live walk's carrot past a ramp's end). Below it the QP keeps the
@@ -645,7 +652,8 @@ class Search {
   double constant() const { return constant_; }
   /// A second lower bound on every plan below the node built last, valid with the QP's:
   /// the step costs plus the goal terms of the last two feet when each stands as near to its
-  /// goal pose as any region it may still use allows (the relative costs taken as zero).
+  /// goal pose as its region in some chain of regions from the start allows, plus the
+  /// height changes along that chain (the other relative costs taken as zero).
   /// The QP lets a foot whose region is open stand anywhere in the hull of its candidates,
   /// so with a goal beside a gap (the live walk's carrot past a ramp's end, on a crease
   /// between two halves of the peak) its bound stays near zero; this one does not, and it
@@ -665,8 +673,9 @@ class Search {
   /// 79 % → 3 % at the 1 s deadline; 4 × 3 stones, 17 regions, proven in under 1 s). Not
   /// when either may use more than kFinalFirstRegions regions: that many branches near the
   /// root cost more than they prove (7 × 4 stones, 30 regions: proven in 0.8 s in order, not
-  /// within 1 s final-first). Then steps in order, each step's sector with its region (or
-  /// the sector alone, for a step whose region was chosen ahead).
+  /// within 1 s final-first). Then steps in order, each step's sector with its region (the
+  /// region alone first for a step with more than kRegionsFirst candidates, see children();
+  /// the sector alone for a step whose region was chosen ahead).
   int branch_index(const SubProblem& sp, const std::vector<Assignment>& as) {
     int first = 0;
     while (first < sp.n && as[first].region >= 0 && as[first].sector != kUnassigned) ++first;
@@ -699,7 +708,13 @@ class Search {
     const int j = k + 1;
     int prev = k;  // the last step before j with region and sector (0 = start)
     while (prev > 0 && (as[prev - 1].region < 0 || as[prev - 1].sector == kUnassigned)) --prev;
-    const bool region_only = as[k].region < 0 && prev < k;  // the final step ahead of the others
+    // A step with a wide choice of regions gets its region first and its sectors one level
+    // down (a final step chosen ahead of the others always does): the bound of a
+    // region-only child already has the region's plane, height sequence and goal cost, so
+    // a region that cannot win is pruned once rather than once per sector. With few
+    // candidates the extra level costs about what it saves (see kRegionsFirst).
+    const bool region_only =
+        as[k].region < 0 && (prev < k || candidates(sp, as, prev, j - prev).count > kRegionsFirst);
     double lo, hi;
     if (prev == 0) {
       lo = hi = fixed_pose(sp, 0).v[kYaw];
@@ -778,40 +793,121 @@ class Search {
     LinearForm q[kNv];
   };
 
-  // Goal terms of the start foot that stays (a one-step plan ends beside it).
-  double fixed_goal_cost(const SubProblem& sp) const {
-    const Fixed& f = fixed_pose(sp, 0);
-    const Eigen::Vector2d d = Eigen::Vector2d(f.v[kX], f.v[kY]) - goal_foot(other(sp.lead));
-    const double yaw = f.v[kYaw] - goal_yaw_;
-    return params_.goal_weights[0] * d.x() * d.x() + params_.goal_weights[1] * d.y() * d.y() +
-           params_.goal_weights[5] * yaw * yaw;
+  // A lower bound over every sequence of regions the steps may still use (one step between
+  // consecutive regions: region_hops_ <= 1), each region standing for the height range of
+  // its foot-centre polygon, by dynamic programming over (step, region):
+  //  * sequence_all_: the height-change costs w_z (z_j − z_{j−1})² of every step plus the
+  //    least goal terms of the last two steps on their regions (region_goal_least), the
+  //    goal bound (goal_bound()). Taken apart, each of the two feet would pay the least
+  //    goal cost on any of its candidate regions; in a sequence the regions must also form
+  //    a chain from the start, so on stairs the goal stance cannot stand on the landing
+  //    without the climb: the root bound of the 9-step climb rises from the step costs
+  //    alone (0.900) to 1.0125 against the optimum 1.109. goal_least_ keeps each foot's
+  //    least goal cost over the regions a chain reaches.
+  //  * height_split_: the height-change costs alone of the steps with an open region on
+  //    flat regions (a tread, a stone, a floor), which the QP then leaves out (exact for flat
+  //    regions): its hull lets such a step stand at any height on the ramp between treads,
+  //    so a staircase's height cost is spread over every step and mostly lost. Pairs on
+  //    sloped regions stay in the QP, whose height cuts tie z to x there, and pairs with
+  //    both regions chosen are exact in it.
+  //    A region whose least goal cost alone takes one of the last two steps to `prune_at`
+  //    is left out of this sequence: no plan through it can beat the incumbent, so the
+  //    bound holds for every plan that still matters (on stairs the goal stance must then
+  //    stand on the landing, so the climb's height cost is bounded from the root on), and
+  //    a gap reported from such bounds errs by at most the cutoff's relative_gap.
+  // False when no sequence of regions connects the start to the last step (or none but
+  // through regions that cannot beat `prune_at`).
+  bool region_sequence_bound(const SubProblem& sp, const std::vector<Assignment>& as, double prune_at) {
+    const int n = sp.n, nr = static_cast<int>(regions_.size());
+    if (centre_z_.empty()) {
+      centre_z_.resize(2 * nr);
+      for (int r = 0; r < nr; ++r) {
+        double lo = kInf, hi = -kInf;
+        for (const Eigen::Vector2d& v : centre_polygon(r)) {
+          const double z = regions_[r].height(v.x(), v.y());
+          lo = std::min(lo, z);
+          hi = std::max(hi, z);
+        }
+        centre_z_[2 * r] = lo;
+        centre_z_[2 * r + 1] = hi;
+      }
+    }
+    height_in_bound_.assign(n + 1, 0);
+    step_list_.resize(n + 1);
+    step_flat_.assign(n + 1, 1);
+    for (int j = 1; j <= n; ++j) {
+      std::vector<int>& list = step_list_[j];
+      list.clear();
+      if (as[j - 1].region >= 0) list.push_back(as[j - 1].region);
+      else list = candidates(sp, as, from_[j], j - from_[j]).regions;
+      if (list.empty()) return false;
+      for (int r : list)
+        if (centre_z_[2 * r + 1] - centre_z_[2 * r] > kFlatRegionM) step_flat_[j] = 0;
+    }
+    const double z0 = fixed_pose(sp, 0).v[kZ];
+    const double base = params_.step_cost * n + (n == 1 ? fixed_goal_cost(sp) : 0.0);
+    // dp_all_[r] / dp_split_[r]: the least cost (sequence_all_'s / height_split_'s terms)
+    // of the steps so far with the current one on region r; prev_ holds the previous step's
+    // regions that some sequence reaches, packed.
+    dp_all_.assign(nr, kInf);
+    dp_split_.assign(nr, kInf);
+    goal_least_[0] = goal_least_[1] = kInf;
+    for (int j = 1; j <= n; ++j) {
+      const double w = j == n ? params_.final_relative_weights[2] : params_.relative_weights[2];
+      const bool open = as[j - 1].region < 0 || (j > 1 && as[j - 2].region < 0);
+      const bool split = open && step_flat_[j] && step_flat_[j - 1];
+      const bool goal_step = j >= n - 1;
+      height_in_bound_[j] = split;
+      prev_.clear();
+      if (j > 1)
+        for (int q : step_list_[j - 1])
+          if (std::isfinite(dp_all_[q])) prev_.push_back({q, dp_all_[q], dp_split_[q], centre_z_[2 * q], centre_z_[2 * q + 1]});
+      for (int r : step_list_[j]) {
+        const double lo = centre_z_[2 * r], hi = centre_z_[2 * r + 1];
+        double all = kInf, part = kInf;
+        if (j == 1) {
+          const double d = std::max({0.0, lo - z0, z0 - hi});
+          all = w * d * d;
+          part = split ? all : 0.0;
+        } else {
+          const int* hops_to_r = &region_hops_[r];
+          for (const PrevRegion& q : prev_) {
+            const int hops = hops_to_r[q.region * nr];
+            if (hops < 0 || hops > 1) continue;
+            const double d = std::max({0.0, lo - q.zhi, q.zlo - hi});
+            all = std::min(all, q.all + w * d * d);
+            part = std::min(part, q.split + (split ? w * d * d : 0.0));
+          }
+        }
+        if (goal_step && std::isfinite(all)) {
+          const double g = region_goal_least(sp, j, r);
+          goal_least_[n - j] = std::min(goal_least_[n - j], g);
+          all += g;
+          if (base + g >= prune_at) part = kInf;
+        }
+        dp_all_[r] = all;
+        dp_split_[r] = part;
+      }
+    }
+    sequence_all_ = kInf;
+    height_split_ = kInf;
+    for (int r : step_list_[n]) {
+      sequence_all_ = std::min(sequence_all_, dp_all_[r]);
+      height_split_ = std::min(height_split_, dp_split_[r]);
+    }
+    return std::isfinite(sequence_all_) && std::isfinite(height_split_);
   }
 
-  // The least goal cost (position and yaw) step j, one of the last two, can have on the
-  // regions it may use, at a yaw in its interval. The interval is cut along a fixed grid
-  // of kGoalYawPiece: on each piece the yaw misses the goal yaw by at least the piece's
-  // distance from it, and the sole's centre stands no nearer the goal foot position than
-  // piece_distance2 allows. Turning the sole along an edge to stand nearer the goal costs the yaw
-  // term, so the minimum over pieces couples the two. Valid after build() filled
-  // intervals_ and from_.
-  double goal_pose_bound(const SubProblem& sp, const std::vector<Assignment>& as, int j) {
+  // The least goal cost (position and yaw) step j, one of the last two, can have on region
+  // r at a yaw in its interval. The interval is cut along a fixed grid of kGoalYawPiece: on
+  // each piece the yaw misses the goal yaw by at least the piece's distance from it, and
+  // the sole's centre stands no nearer the goal foot position than piece_distance2 allows.
+  // Turning the sole along an edge to stand nearer the goal costs the yaw term, so the
+  // minimum over pieces couples the two. Valid after build() filled intervals_.
+  double region_goal_least(const SubProblem& sp, int j, int r) {
     const int foot = foot_of(sp, j) == Foot::kLeft ? 0 : 1;
     const Eigen::Vector2d target = goal_foot(foot == 0 ? Foot::kLeft : Foot::kRight);
     const double w_xy = std::min(params_.goal_weights[0], params_.goal_weights[1]), w_yaw = params_.goal_weights[5];
-    const int single[1] = {as[j - 1].region};
-    const int* list = single;
-    size_t count = 1;
-    if (as[j - 1].region < 0) {
-      const Candidates& cand = candidates(sp, as, from_[j], j - from_[j]);
-      list = cand.regions.data();
-      count = cand.regions.size();
-    }
-    if (raw_d2_.empty()) {
-      raw_d2_.resize(2 * regions_.size());
-      for (size_t r = 0; r < regions_.size(); ++r)
-        for (int f = 0; f < 2; ++f)
-          raw_d2_[2 * r + f] = distance2_to(regions_[r].polygon_xy, goal_foot(f == 0 ? Foot::kLeft : Foot::kRight));
-    }
     const double lo = intervals_[j].first, hi = intervals_[j].second;
     const int k0 = static_cast<int>(std::floor((lo - theta_ref_) / kGoalYawPiece));
     const int k1 = static_cast<int>(std::floor((hi - theta_ref_) / kGoalYawPiece));
@@ -825,14 +921,19 @@ class Search {
         const double miss = std::max({0.0, a - goal_yaw_, goal_yaw_ - b});
         const double yaw_cost = w_yaw * miss * miss;
         if (yaw_cost >= best) break;
-        for (size_t i = 0; i < count; ++i) {
-          const int r = list[i];
-          if (yaw_cost + w_xy * raw_d2_[2 * r + foot] >= best) continue;
-          best = std::min(best, yaw_cost + w_xy * piece_distance2(r, foot, k, target));
-        }
+        best = std::min(best, yaw_cost + w_xy * piece_distance2(r, foot, k, target));
       }
     }
     return best;
+  }
+
+  // Goal terms of the start foot that stays (a one-step plan ends beside it).
+  double fixed_goal_cost(const SubProblem& sp) const {
+    const Fixed& f = fixed_pose(sp, 0);
+    const Eigen::Vector2d d = Eigen::Vector2d(f.v[kX], f.v[kY]) - goal_foot(other(sp.lead));
+    const double yaw = f.v[kYaw] - goal_yaw_;
+    return params_.goal_weights[0] * d.x() * d.x() + params_.goal_weights[1] * d.y() * d.y() +
+           params_.goal_weights[5] * yaw * yaw;
   }
 
   // Squared distance from `target` (foot 0 left, 1 right) to the centres that keep the
@@ -1119,10 +1220,22 @@ class Search {
   std::vector<std::pair<double, Assignment>> scored_;
   double constant_ = 0.0;
   double goal_bound_ = 0.0;
-  double goal_least_[2] = {0, 0};  // goal_pose_bound of the last step and the one before
+  double goal_least_[2] = {0, 0};  // least goal cost of the last step and the one before (region_sequence_bound)
   std::vector<double> piece_d2_;  // piece_distance2 per (foot, region, yaw piece); -1 until computed
-  std::vector<double> raw_d2_;    // per (region, foot): squared distance from the goal foot to the polygon
   std::vector<Eigen::Vector2d> goal_poly_, goal_clip_;
+  // region_sequence_bound: per region the foot centre's height range, per step the regions
+  // it may use and whether its height change is bounded there rather than in the QP.
+  std::vector<double> centre_z_;
+  std::vector<std::vector<int>> step_list_;
+  std::vector<char> height_in_bound_;
+  std::vector<char> step_flat_;
+  std::vector<double> dp_all_, dp_split_;
+  struct PrevRegion {
+    int region;
+    double all, split, zlo, zhi;
+  };
+  std::vector<PrevRegion> prev_;
+  double sequence_all_ = 0.0, height_split_ = 0.0;
 };
 
 // Why no plan within max_steps can reach the goal's region, by the region graph's lower
