@@ -13,8 +13,9 @@ fusion:
   min_depth_m: 0.3
   max_depth_m: 5.0
   lookahead_m: 1.5                 # volume centre: ahead of the camera along its heading ...
-  center_below_camera_m: 1.0       # ... and this far below it
-  recenter_distance_m: 0.5         # the volume moves once its wanted centre is this far off
+  center_below_camera_m: 1.2       # ... and this far below it (0.76 m below the feet to 1.32 m above)
+  recenter_distance_m: 0.5         # the volume moves once its wanted centre is this far off in x or y ...
+  recenter_vertical_m: 0.2         # ... or this far in z (0.5 m kept the floor above the next tread down)
   block_sample_stride_px: 4        # block culling samples one pixel in 4 x 4
   raycast_stride_px: 2             # one ray per 2 x 2 pixels, the rest interpolated
   raycast_coarse_first: true       # first 4 x 4; the 2 x 2 rays only where those disagree

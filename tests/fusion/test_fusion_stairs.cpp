@@ -211,3 +211,67 @@ TEST(FusionOnTheStairs, ExactDepthFusesEachTreadUpToItsVisibleEdges) {
     EXPECT_NEAR(f.fused.x_max, f.seen.x_max, 0.011);
   }
 }
+
+namespace {
+
+// Share of a cell grid (4 cm cells over x0..x1, |y| < kSliceHalfWidthM) holding a fused point
+// within 2 cm of height z.
+double covered_fraction(const std::vector<Eigen::Vector3f>& points_W, double z, double x0, double x1) {
+  constexpr double kCellM = 0.04;
+  const int nx = static_cast<int>(std::lround((x1 - x0) / kCellM));
+  const int ny = static_cast<int>(std::lround(2.0 * kSliceHalfWidthM / kCellM));
+  std::vector<char> hit(static_cast<std::size_t>(nx * ny), 0);
+  for (const Eigen::Vector3f& p : points_W) {
+    if (std::abs(p.z() - z) > 0.02 || p.x() < x0 || p.x() >= x1 || std::abs(p.y()) >= kSliceHalfWidthM) continue;
+    const int i = std::min(nx - 1, static_cast<int>((p.x() - x0) / kCellM));
+    const int j = std::min(ny - 1, static_cast<int>((p.y() + kSliceHalfWidthM) / kCellM));
+    hit[static_cast<std::size_t>(i * ny + j)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / static_cast<double>(hit.size());
+}
+
+}  // namespace
+
+TEST(FusionOnTheStairs, TheVolumeFollowsTheRobotDownTheFlight) {
+  // The stance path of the stereo walk down the flight (issue 11): from the landing's edge to
+  // the third tread down (z 0.32), where the robot must see the fourth tread (z 0.15) and the
+  // ground to go on. With the volume up to 0.64 m slow to follow vertically its floor stayed
+  // at 0.27 m in the walk (here at 0.00: the ground ahead was still not fused), neither was
+  // ever segmented, and the robot stepped in place until it fell.
+  const ff::FusionOptions options;
+  const ft::World world(ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml"));
+  fm::SimOptions sim =
+      fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
+  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);  // the stereo neck
+  fm::StereoSimulator stereo(world, sim.stereo, 3);
+  ff::PinholeCamera camera;
+  camera.width = sim.stereo.width, camera.height = sim.stereo.height;
+  camera.fx = sim.stereo.fx_px, camera.fy = sim.stereo.fy_px;
+  camera.cx = sim.stereo.cx_px, camera.cy = sim.stereo.cy_px;
+  camera.baseline_m = sim.stereo.baseline_m;
+  ff::StereoFusion fusion(camera, options);
+  fm::StereoFrame frame;
+  foothold::log::set_sink([](foothold::log::Level, const std::string&) {});
+  // Stance centres as the walk had them: feet together on a tread, or one foot a tread lower.
+  for (const double x : {3.35, 3.50, 3.66, 3.82, 3.99, 4.14, 4.29}) {
+    const Eigen::Isometry3d X_WS = fm::stance_on_course(world, sim.robot, x, 0.0, 0.0);
+    const Eigen::Isometry3d X_WC = fm::left_camera_from_pelvis(sim.robot, fm::pelvis_from_stance(sim.robot, X_WS));
+    for (int r = 0; r < 2; ++r) {
+      stereo.render(X_WC, &frame);
+      fusion.process_depth_mm(frame.depth_mm, X_WC, "frame", false);
+    }
+  }
+  foothold::log::set_sink({});
+  std::vector<Eigen::Vector3f> fused_W;
+  fusion.fusion().extract_surface_W(&fused_W);
+  const double floor_z = fusion.fusion().volume().min_corner_W().z();
+  // Step 4 down beyond the part the nose above hides from step 2 down (x 4.43), and the
+  // ground from beyond step 4's nose to 0.8 m on.
+  const double step4 = covered_fraction(fused_W, 0.15, 4.46, 4.70);
+  const double ground = covered_fraction(fused_W, 0.0, 4.74, 5.50);
+  std::printf("volume floor z %.2f m; fused: step 4 down %.0f %%, ground %.0f %% of 4 cm cells\n", floor_z,
+              100.0 * step4, 100.0 * ground);
+  EXPECT_LT(floor_z, -0.1) << "the volume does not reach below the ground ahead";
+  EXPECT_GE(step4, 0.8);
+  EXPECT_GE(ground, 0.8);
+}

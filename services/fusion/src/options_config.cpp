@@ -75,6 +75,7 @@ FusionConfig load_fusion_config(const std::optional<std::string>& path) {
   o.lookahead_m = number(c, "fusion.lookahead_m", o.lookahead_m, -50.0, 50.0);
   o.center_below_camera_m = number(c, "fusion.center_below_camera_m", o.center_below_camera_m, -50.0, 50.0);
   o.recenter_distance_m = number(c, "fusion.recenter_distance_m", o.recenter_distance_m, 1e-3, 50.0);
+  o.recenter_vertical_m = number(c, "fusion.recenter_vertical_m", o.recenter_vertical_m, 1e-3, 50.0);
   o.block_sample_stride_px = static_cast<int>(number(c, "fusion.block_sample_stride_px", o.block_sample_stride_px, 1, 64));
   o.raycast_stride_px = static_cast<int>(number(c, "fusion.raycast_stride_px", o.raycast_stride_px, 1, 8));
   o.raycast_coarse_first = c.get<bool>("fusion.raycast_coarse_first", o.raycast_coarse_first);

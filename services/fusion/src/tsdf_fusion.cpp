@@ -42,7 +42,7 @@ const FusionOptions& checked(const FusionOptions& o) {
       !(o.align_max_free_space_fraction >= 0.0) || !(o.align_outlier_bands > 0.0))
     throw std::invalid_argument("fusion: alignment strides, counts and limits must be positive");
   if (!std::isfinite(o.lookahead_m) || !std::isfinite(o.center_below_camera_m) ||
-      !positive(o.recenter_distance_m))
+      !positive(o.recenter_distance_m) || !positive(o.recenter_vertical_m))
     throw std::invalid_argument("fusion: volume placement values must be finite");
   return o;
 }
@@ -114,9 +114,9 @@ bool TsdfFusion::follow_camera(const Eigen::Isometry3d& X_WC, int* blocks_cleare
     return true;
   }
   const Eigen::Vector3i offset_blocks = wanted - volume_.origin_block();
-  const double distance_m =
-      offset_blocks.cwiseAbs().maxCoeff() * volume_.block_size_m();
-  if (distance_m <= options_.recenter_distance_m) return false;
+  const double horizontal_m = offset_blocks.head<2>().cwiseAbs().maxCoeff() * volume_.block_size_m();
+  const double vertical_m = std::abs(offset_blocks.z()) * volume_.block_size_m();
+  if (horizontal_m <= options_.recenter_distance_m && vertical_m <= options_.recenter_vertical_m) return false;
   *blocks_cleared = volume_.shift_to(wanted);
   return true;
 }

@@ -43,12 +43,20 @@ struct FusionOptions {
 
   /// The volume is centred `lookahead_m` ahead of the camera along its horizontal viewing
   /// direction and `center_below_camera_m` below it: the head camera looks down at the
-  /// ground 1-4 m ahead of the feet.
+  /// ground 1-4 m ahead of the feet. Surfaces near the camera's own height hold no
+  /// footholds (1.3 m above the feet), while those below the feet are where a descent goes:
+  /// at 1.2 the 2.08 m volume spans 0.76 m below to 1.32 m above the feet (Atlas, camera
+  /// 1.48 m above the stance), at 1.0 only 0.56 m below.
   double lookahead_m = 1.5;
-  double center_below_camera_m = 1.0;
-  /// The volume moves once the wanted centre is more than this far (metres, on any axis)
-  /// from the current centre: the camera left the central region.
+  double center_below_camera_m = 1.2;
+  /// The volume moves once the wanted centre is more than recenter_distance_m (metres) from
+  /// the current centre along x or y, or more than recenter_vertical_m along z: the camera
+  /// left the central region. Vertically the volume must follow closely: walking down a
+  /// flight, 0.5 m (up to 0.64 m in whole blocks) left its floor above the next tread down
+  /// (stereo stairs, on the third tread down at z 0.32: nothing below 0.27 m fused, neither
+  /// the next tread at 0.15 nor the ground). A vertical move clears a layer of blocks.
   double recenter_distance_m = 0.5;
+  double recenter_vertical_m = 0.2;
 
   /// Block culling: one pixel in `block_sample_stride_px` (each direction) marks the blocks
   /// its truncation band crosses; only those blocks are integrated.
