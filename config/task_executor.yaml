@@ -22,3 +22,5 @@ walking:
   standing_retry_s: 0.5        # standing short of the goal with nothing in flight: re-plan after
   standstill_cloud: lidar      # with --cloud stereo, plans from a standstill use the LIDAR sweep (the camera cannot see the ground at the feet); "same" for stereo throughout
   timeout_s: 900.0
+  max_replans_without_progress: 80  # re-plans without the stance coming progress_m closer to the goal: the walk fails (0: never); lab walks shuffle up to 29
+  progress_m: 0.05

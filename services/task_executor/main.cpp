@@ -60,6 +60,9 @@ te::SequenceDefaults load_defaults(const foothold::Config& config) {
   w.standing_deadline_s = config.get<double>("walking.standing_deadline_s", w.standing_deadline_s);
   w.standing_retry_s = config.get<double>("walking.standing_retry_s", w.standing_retry_s);
   w.timeout_s = config.get<double>("walking.timeout_s", w.timeout_s);
+  w.max_replans_without_progress =
+      config.get<int>("walking.max_replans_without_progress", w.max_replans_without_progress);
+  w.progress_m = config.get<double>("walking.progress_m", w.progress_m);
   return d;
 }
 

@@ -267,6 +267,36 @@ TEST(ContinuousWalking, NoRegionsMeansNoCommitAndARetryWhileStanding) {
   EXPECT_EQ(stack.segmentation_requests, 2);
 }
 
+// Stepping in place, each landing a few millimetres on (the stereo stairs' feet before they
+// crept off a tread): after max_replans_without_progress re-plans that bring the stance no
+// progress_m nearer the goal the walk fails, saying why; a walk that advances goes on.
+TEST(ContinuousWalking, SteppingInPlaceEndsTheWalkWhenItMakesNoProgress) {
+  for (const double advance_m : {0.004, 0.06}) {
+    SCOPED_TRACE(advance_m);
+    FakeStack stack;
+    WalkingOptions walking;
+    walking.max_replans_without_progress = 5;
+    ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, walking);
+    task.start(stack);
+    TaskResult result;
+    for (int k = 0; k < 7 && result.kind == TaskResult::Kind::kRunning; ++k) {
+      stack.event = StanceEvent{stack.now, stance_at(advance_m * k), false, k % 2 == 1, k, 3.0};
+      result = task.tick(stack);  // the lift-off: a re-plan
+      stack.now += 10'000;
+      stack.regions_by_id[stack.segmentation_requests] = foothold::planar_region_list_t{};
+      if (result.kind == TaskResult::Kind::kRunning) result = task.tick(stack);  // nothing seen: the queue goes on
+      stack.now += 10'000;
+    }
+    if (advance_m < 0.05) {
+      EXPECT_EQ(result.kind, TaskResult::Kind::kFailed);
+      EXPECT_NE(result.message.find("no progress: 5 re-plans"), std::string::npos) << result.message;
+      EXPECT_EQ(stack.segmentation_requests, 6) << "it stopped late or early";
+    } else {
+      EXPECT_EQ(result.kind, TaskResult::Kind::kRunning) << result.message;
+    }
+  }
+}
+
 TEST(ContinuousWalking, AFallEndsTheWalkWithItsReason) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 #include "foothold/common/geometry.hpp"
 #include "foothold/common/time.hpp"
@@ -24,6 +26,8 @@ void ContinuousWalkTask::start(Stack& stack) {
   start_utime_ = stack.now_utime();
   last_attempt_utime_ = 0;
   consecutive_failures_ = 0;
+  best_distance_m_ = std::numeric_limits<double>::infinity();
+  replans_without_progress_ = 0;
   stack.say("continuous walking toward (" + std::to_string(goal_xy_.x()) + ", " + std::to_string(goal_xy_.y()) + ")");
 }
 
@@ -43,6 +47,13 @@ TaskResult ContinuousWalkTask::tick(Stack& stack) {
     consecutive_failures_ = 0;
     return TaskResult::failed("standing still: " + std::to_string(walking_.max_consecutive_failures) +
                               " re-plans in a row failed (last: " + record_.detail + ")");
+  }
+
+  if (walking_.max_replans_without_progress > 0 && replans_without_progress_ >= walking_.max_replans_without_progress) {
+    char why[200];
+    std::snprintf(why, sizeof why, "no progress: %d re-plans without coming %.2f m closer to the goal (nearest %.2f m)",
+                  replans_without_progress_, walking_.progress_m, best_distance_m_);
+    return TaskResult::failed(why);
   }
 
   switch (phase_) {
@@ -90,6 +101,13 @@ TaskResult ContinuousWalkTask::tick(Stack& stack) {
 
 void ContinuousWalkTask::trigger(Stack& stack, const StanceEvent& event) {
   const int64_t now = stack.now_utime();
+  const double distance_m = (event.expected.frame_W().translation().head<2>() - goal_xy_).norm();
+  if (distance_m < best_distance_m_ - walking_.progress_m) {
+    best_distance_m_ = distance_m;
+    replans_without_progress_ = 0;
+  } else {
+    ++replans_without_progress_;
+  }
   event_ = event;
   last_event_utime_ = std::max(last_event_utime_, event.utime);
   last_attempt_utime_ = now;
@@ -139,10 +157,16 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
                   "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
     return;
   }
-  for (auto& sole : stance_iris_regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
+  const std::vector<FootholdMemory::Remembered> remembered = footholds_.under(event_.expected);
+  perceived_.assign(iris.size(), true);
+  for (auto& sole : stance_iris_regions(event_.expected, regions, remembered, yaw_of(goal_W.linear()), planning_)) {
     iris.push_back(std::move(sole));
+    perceived_.push_back(false);
   }
-  for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
+  for (const auto& held : remembered) {
+    iris.push_back(held.region);
+    perceived_.push_back(held.perceived);
+  }
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
   plan_request_utime_ = stack.now_utime();
   stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), planning_,
@@ -172,7 +196,7 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
   stack.commit_plan(reply.plan);
   queued_ = reply.plan.footsteps;
   queued_next_ = 0;
-  footholds_.on_commit(reply.plan, event_.expected);
+  footholds_.on_commit(reply.plan, event_.expected, perceived_);
   record_.commit_utime = stack.now_utime();
   record_.n_steps = reply.plan.num_steps;
   finish_replan(stack, Outcome::OUTCOME_COMMITTED, "committed " + std::to_string(reply.plan.num_steps) + " steps");

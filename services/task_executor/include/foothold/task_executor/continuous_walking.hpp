@@ -22,6 +22,12 @@ struct WalkingOptions {
   double standing_retry_s = 0.5;    // standing, not at the goal, nothing in flight: re-plan after
   double timeout_s = 900.0;         // give up on the walk
   int max_consecutive_failures = 20;  // while standing: then the task fails (the queue pauses)
+  // Stepping in place is what every walk that fails does first (a way on it cannot see, feet
+  // creeping off a tread): after this many re-plans without the stance getting progress_m
+  // closer to the goal the task fails with a clear reason instead. 0: never. A walk that
+  // gets there may shuffle a while first: the LIDAR lab walk, 29 re-plans on a tilted block.
+  int max_replans_without_progress = 80;
+  double progress_m = 0.05;
 };
 
 /// Per-stage latency statistics over the walk, milliseconds.
@@ -62,11 +68,14 @@ class ContinuousWalkTask : public Task {
   int64_t last_event_utime_ = 0;
   int64_t last_attempt_utime_ = 0;
   int consecutive_failures_ = 0;
+  double best_distance_m_ = 0.0;  // nearest the stance has come to the goal
+  int replans_without_progress_ = 0;
   StanceEvent event_;
   int64_t segmentation_request_ = 0;
   int64_t plan_request_utime_ = 0;
   foothold::replan_latency_t record_{};
   FootholdMemory footholds_;
+  std::vector<bool> perceived_;  // per iris region of the request in flight: from the sensors, not a sole
   // The plan the robot is walking (the last committed) and which of its steps lifts off next.
   std::vector<drc::footstep_t> queued_;
   std::size_t queued_next_ = 0;
