@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "foothold/terrain_segmentation/neighborhoods.hpp"
 #include "foothold/terrain_segmentation/polygon_fitting.hpp"
@@ -256,6 +258,35 @@ TEST(SegmentTerrain, FindsEveryBoxTopAsOneRegion) {
     const Eigen::Vector3f x = region.R_rectangle.col(0);
     EXPECT_GE(x.x(), std::abs(x.y()) - 1e-4f) << "rectangle X is the edge closest to stance X";
     EXPECT_TRUE(region.R_rectangle.col(2).isApprox(region.normal, 1e-4f));
+  }
+}
+
+// The parallel stages share one pool of kept threads; a second segmentation running at the
+// same time finds it busy and starts threads of its own. Either way the output is the same.
+TEST(SegmentTerrain, TwoAtOnceGiveWhatOneAtATimeGives) {
+  const std::vector<Eigen::Vector3f> cloud = testing::sample_terrain(course(), 1.5f, 0.01f, 0.002f);
+  SegmentationOptions options;
+  options.threads = 2;
+  const SegmentationResult alone = segment_terrain(cloud, options, Eigen::Vector3f::UnitZ());
+  ASSERT_FALSE(alone.regions.empty());
+  constexpr int kConcurrent = 3;
+  std::vector<SegmentationResult> together(kConcurrent);
+  std::vector<std::thread> callers;
+  for (int c = 0; c < kConcurrent; ++c) {
+    callers.emplace_back([&, c] {
+      for (int repeat = 0; repeat < 3; ++repeat) together[c] = segment_terrain(cloud, options, Eigen::Vector3f::UnitZ());
+    });
+  }
+  for (std::thread& caller : callers) caller.join();
+  for (const SegmentationResult& result : together) {
+    EXPECT_EQ(result.labels, alone.labels);
+    ASSERT_EQ(result.regions.size(), alone.regions.size());
+    for (std::size_t r = 0; r < alone.regions.size(); ++r) {
+      EXPECT_EQ(result.regions[r].normal, alone.regions[r].normal) << "region " << r;
+      EXPECT_EQ(result.regions[r].d, alone.regions[r].d) << "region " << r;
+      EXPECT_EQ(result.regions[r].hull, alone.regions[r].hull) << "region " << r;
+      EXPECT_EQ(result.regions[r].outline, alone.regions[r].outline) << "region " << r;
+    }
   }
 }
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "foothold/terrain_segmentation/parallel.hpp"
 #include "foothold/terrain_segmentation/random.hpp"
@@ -10,6 +12,42 @@ namespace foothold::terrain_segmentation {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+
+// The rank-th smallest height (z) of the points: nth_element's value, by a radix selection on
+// the heights' bits mapped to unsigned integers of the same order (three digits, each pass
+// over the points left in the chosen bucket, without a data-dependent branch). nth_element
+// partitions with a branch that is a coin flip: 0.4 ms on terrain_med's 69k points, serial.
+float height_of_rank(const std::vector<Eigen::Vector3f>& points, std::size_t rank) {
+  std::vector<uint32_t> keys(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    uint32_t bits;
+    const float z = points[i].z();
+    std::memcpy(&bits, &z, sizeof bits);
+    keys[i] = (bits & 0x80000000u) ? ~bits : (bits | 0x80000000u);
+  }
+  constexpr int kDigitBits[3] = {11, 11, 10};
+  std::vector<uint32_t> count(std::size_t{1} << kDigitBits[0]);
+  std::size_t left = keys.size();
+  int shift = 32;
+  for (const int digit_bits : kDigitBits) {
+    shift -= digit_bits;
+    const uint32_t mask = (1u << digit_bits) - 1;
+    std::fill(count.begin(), count.end(), 0u);
+    for (std::size_t k = 0; k < left; ++k) ++count[(keys[k] >> shift) & mask];
+    uint32_t bucket = 0;
+    while (rank >= count[bucket]) rank -= count[bucket++];
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < left; ++k) {
+      keys[kept] = keys[k];
+      kept += ((keys[k] >> shift) & mask) == bucket;
+    }
+    left = kept;
+  }
+  const uint32_t bits = (keys[0] & 0x80000000u) ? (keys[0] & 0x7FFFFFFFu) : ~keys[0];
+  float z;
+  std::memcpy(&z, &bits, sizeof z);
+  return z;
+}
 
 }  // namespace
 
@@ -117,12 +155,9 @@ GroundModel find_ground(const std::vector<Eigen::Vector3f>& points_A,
   model.is_ground.assign(points_A.size(), 0);
   if (options.mode == SegmentationOptions::Ground::Mode::kOff || points_A.empty()) return model;
 
-  std::vector<float> heights(points_A.size());
-  for (std::size_t i = 0; i < points_A.size(); ++i) heights[i] = points_A[i].z();
   const std::size_t rank = std::min(
-      heights.size() - 1, static_cast<std::size_t>(options.percentile * static_cast<double>(heights.size())));
-  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(rank), heights.end());
-  model.z5_m = heights[rank];
+      points_A.size() - 1, static_cast<std::size_t>(options.percentile * static_cast<double>(points_A.size())));
+  model.z5_m = height_of_rank(points_A, rank);
 
   std::vector<uint32_t> candidates;
   candidates.reserve(points_A.size());
@@ -136,9 +171,10 @@ GroundModel find_ground(const std::vector<Eigen::Vector3f>& points_A,
                                    options.inlier_m, options.max_tilt_deg, options.sample_points, threads);
   if (!model.plane) return model;
   const float threshold = static_cast<float>(options.inlier_m);
-  for (std::size_t i = 0; i < points_A.size(); ++i) {
-    model.is_ground[i] = std::abs(model.plane->distance(points_A[i])) < threshold;
-  }
+  const Plane ground = *model.plane;
+  parallel_for(points_A.size(), threads, 16384, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) model.is_ground[i] = std::abs(ground.distance(points_A[i])) < threshold;
+  });
   return model;
 }
 

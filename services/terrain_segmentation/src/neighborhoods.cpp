@@ -127,6 +127,35 @@ __attribute__((target("avx512f"))) std::size_t keep_inside_ball_avx512(const flo
   }
   return m;
 }
+
+// order_by_ring()'s order (stable within a ring): each ring's entries compressed out of the
+// list 16 at a time, the rings computed as there (one multiply, a truncation). The counting
+// sort's increments are a chain through memory: this took 6 % off the search on
+// terrain_med.pcd (`--stage-cpu`).
+__attribute__((target("avx512f"))) void order_by_ring_avx512(const float* d_sq, const uint32_t* index,
+                                                               std::size_t m, float rings_per_sq_m, int32_t* ring,
+                                                               uint32_t* out) {
+  const __m512 scale = _mm512_set1_ps(rings_per_sq_m);
+  const __m512i last_ring = _mm512_set1_epi32(kRings - 1);
+  for (std::size_t t = 0; t < m; t += 16) {
+    const __mmask16 valid = first_lanes(m - t);
+    const __m512 scaled = _mm512_maskz_mul_ps(valid, _mm512_maskz_loadu_ps(valid, d_sq + t), scale);
+    const __m512i r = _mm512_maskz_min_epi32(valid, _mm512_maskz_cvttps_epi32(valid, scaled), last_ring);
+    _mm512_mask_storeu_epi32(ring + t, valid, r);
+  }
+  std::size_t written = 0;
+  for (int b = 0; b < kRings && written < m; ++b) {
+    const __m512i wanted = _mm512_set1_epi32(b);
+    for (std::size_t t = 0; t < m; t += 16) {
+      const __mmask16 valid = first_lanes(m - t);
+      const __mmask16 in_ring = _mm512_mask_cmpeq_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, ring + t), wanted);
+      const __m512i kept = _mm512_maskz_compress_epi32(in_ring, _mm512_maskz_loadu_epi32(valid, index + t));
+      const int count = __builtin_popcount(in_ring);
+      _mm512_mask_storeu_epi32(out + written, static_cast<__mmask16>((1u << count) - 1), kept);
+      written += static_cast<std::size_t>(count);
+    }
+  }
+}
 #else
 bool cpu_has_avx512() { return false; }
 #endif
@@ -155,12 +184,35 @@ std::size_t keep_inside_ball(bool avx512, const float* x, const float* y, const 
   return keep_inside_scalar(d_sq, index, n, radius_sq, self, out_d_sq, out_index);
 }
 
+// index[0 .. m) nearest first into out, by ring (kRings rings of equal area within the ball:
+// ring = d_sq * rings_per_sq_m, truncated), stable within a ring: a counting sort, or
+// order_by_ring_avx512() where `avx512`. A comparison sort of the list cost as much as
+// finding it (its branches are unpredictable). ring and ring32: room for m.
+void order_by_ring(bool avx512, const float* d_sq, const uint32_t* index, std::size_t m, float rings_per_sq_m,
+                   uint8_t* ring, int32_t* ring32, uint32_t* out) {
+#ifdef FOOTHOLD_HAVE_AVX512_PATH
+  if (avx512) {
+    order_by_ring_avx512(d_sq, index, m, rings_per_sq_m, ring32, out);
+    return;
+  }
+#endif
+  (void)ring32;
+  std::array<uint16_t, kRings + 1> ring_start{};
+  for (std::size_t t = 0; t < m; ++t) {
+    ring[t] = static_cast<uint8_t>(std::min(kRings - 1, static_cast<int>(d_sq[t] * rings_per_sq_m)));
+    ++ring_start[ring[t] + 1];
+  }
+  for (int b = 0; b < kRings; ++b) ring_start[b + 1] += ring_start[b];
+  for (std::size_t t = 0; t < m; ++t) out[ring_start[ring[t]]++] = index[t];
+}
+
 }  // namespace
 
 void Neighborhoods::Free::operator()(uint32_t* p) const { std::free(p); }
 
 Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
-                                  const SegmentationOptions::Neighborhood& options, int threads) {
+                                  const SegmentationOptions::Neighborhood& options, int threads,
+                                  const ListsReady& on_lists) {
   const std::size_t n = points->size();
   const float radius = static_cast<float>(options.radius_m);
   const float radius_sq = radius * radius;
@@ -186,18 +238,27 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
       cell_z[i] = c.z();
     }
   });
-  // Serial: column ids in order of first appearance.
+  // Serial: column ids in order of first appearance, and each column's count (at
+  // column_start[id + 1]). A point is mostly in the column of the point before it (clouds
+  // come in scan order): that one is not looked up again.
+  std::vector<uint32_t> column_start(1, 0);
+  column_start.reserve(n / 8 + 2);
+  uint64_t previous_key = ~uint64_t{0};
+  int32_t previous_id = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const int32_t id = columns.insert(column_key[i]);
-    if (static_cast<std::size_t>(id) == column_coords.size()) {
-      const Eigen::Vector3i c = cell_of((*points)[i], inv_cell);
-      column_coords.emplace_back(c.x(), c.y());
+    if (column_key[i] != previous_key) {
+      previous_key = column_key[i];
+      previous_id = columns.insert(previous_key);
+      if (static_cast<std::size_t>(previous_id) == column_coords.size()) {
+        const Eigen::Vector3i c = cell_of((*points)[i], inv_cell);
+        column_coords.emplace_back(c.x(), c.y());
+        column_start.push_back(0);
+      }
     }
-    column_of_point[i] = id;
+    column_of_point[i] = previous_id;
+    ++column_start[static_cast<std::size_t>(previous_id) + 1];
   }
   const std::size_t num_columns = column_coords.size();
-  std::vector<uint32_t> column_start(num_columns + 1, 0);
-  for (int32_t id : column_of_point) ++column_start[static_cast<std::size_t>(id) + 1];
   for (std::size_t c = 0; c < num_columns; ++c) column_start[c + 1] += column_start[c];
   std::vector<int32_t> sorted_z(n);
   // Coordinates also as separate arrays, so that the distances of a run's candidates are
@@ -232,9 +293,6 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
   result.count.resize(n);
 
   const float rings_per_sq_m = static_cast<float>(kRings) / radius_sq;
-  auto ring_of = [rings_per_sq_m](float d_sq) {
-    return std::min(kRings - 1, static_cast<int>(d_sq * rings_per_sq_m));
-  };
   // The strided scan below tests fewer than 2 * kCandidatesPerNeighbor * k + 9 candidates.
   const std::size_t max_tested = 2 * kCandidatesPerNeighbor * static_cast<std::size_t>(k) + 16;
   struct Scratch {
@@ -246,6 +304,7 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
     std::vector<float> d_sq, found_d_sq;
     std::vector<uint32_t> tested, found;
     std::vector<uint8_t> ring;  // ring of each kept neighbour
+    std::vector<int32_t> ring32;  // the same, for the AVX-512 path
   };
   std::vector<Scratch> scratch(static_cast<std::size_t>(workers));
   for (Scratch& s : scratch) {
@@ -256,6 +315,7 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
     s.found_d_sq.resize(max_tested + 16);
     s.found.resize(max_tested + 16);
     s.ring.resize(static_cast<std::size_t>(k));
+    s.ring32.resize(static_cast<std::size_t>(k) + 16);
   }
 
   const bool avx512 = cpu_has_avx512();
@@ -335,28 +395,31 @@ Neighborhoods build_neighborhoods(std::vector<Eigen::Vector3f>* points,
           }
           if (m > static_cast<std::size_t>(k)) {
             // Evenly spaced picks over the column-ordered list: a spatially stratified subsample.
+            // Pick t is (2t + 1) m / 2k, stepped as quotient and remainder: a 64-bit division
+            // per pick was 9 % of the search on terrain_med.pcd.
+            const std::size_t denominator = 2 * static_cast<std::size_t>(k);
+            const std::size_t step_quotient = 2 * m / denominator, step_remainder = 2 * m % denominator;
+            std::size_t pick = m / denominator, remainder = m % denominator;
             for (int t = 0; t < k; ++t) {
-              const std::size_t pick = (static_cast<std::size_t>(2 * t + 1) * m) / (2 * static_cast<std::size_t>(k));
               found_d_sq[t] = found_d_sq[pick];
               found[t] = found[pick];
+              pick += step_quotient;
+              remainder += step_remainder;
+              const bool carry = remainder >= denominator;
+              pick += carry;
+              remainder -= carry ? denominator : 0;
             }
             m = static_cast<std::size_t>(k);
           }
-          // Nearest first, by a counting sort over kRings rings of equal area: a comparison
-          // sort of the list cost as much as finding it (its branches are unpredictable).
-          std::array<uint16_t, kRings + 1> ring_start{};
-          for (std::size_t t = 0; t < m; ++t) {
-            ring[t] = static_cast<uint8_t>(ring_of(found_d_sq[t]));
-            ++ring_start[ring[t] + 1];
-          }
-          for (int b = 0; b < kRings; ++b) ring_start[b + 1] += ring_start[b];
-          uint32_t* out = result.index.get() + static_cast<std::size_t>(i) * k;
-          for (std::size_t t = 0; t < m; ++t) out[ring_start[ring[t]]++] = found[t];
+          // Nearest first.
+          order_by_ring(avx512, found_d_sq, found, m, rings_per_sq_m, ring, s.ring32.data(),
+                        result.index.get() + static_cast<std::size_t>(i) * k);
           result.count[i] = static_cast<uint16_t>(m);
         }
         run_begin = run_end;
       }
     }
+    if (on_lists) on_lists(result, column_start[begin], column_start[end], thread);
   });
   return result;
 }

@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <limits>
+#include <vector>
 
 namespace foothold::terrain_segmentation {
 namespace {
@@ -60,35 +63,91 @@ std::vector<int> hull_indices(const Polygon2& polygon) {
   return hull;
 }
 
-// Marks (255) every pixel within radius_px of a seed in a rows x cols image. A disc is a stack
-// of horizontal runs, so each seed adds 2 * radius_px + 1 runs to a per-row difference array:
-// cost seeds x diameter + pixels. (cv::distanceTransform took 0.5 ms on a 120 px square, and
-// morphology with a disc kernel pixels x kernel area: 15 % of the whole segmentation.)
-cv::Mat dilate_by_disc(const std::vector<cv::Point>& seeds, int radius_px, int rows, int cols) {
-  std::vector<int> half_width(static_cast<std::size_t>(2 * radius_px + 1));
-  for (int dy = -radius_px; dy <= radius_px; ++dy) {
-    half_width[static_cast<std::size_t>(dy + radius_px)] =
+// A binary raster as rows of 64-bit words (column c is bit c % 64 of word c / 64): the
+// closing below works on 64 pixels per operation. On one byte per pixel its passes over the
+// raster (clearing, the per-row running sums, the boundary scan) were most of the polygons'
+// time: a few points spread over a large raster (far faces in scan lines) cost as much as
+// a dense block top. (OpenCV's own: cv::distanceTransform took 0.5 ms on a 120 px square,
+// morphology with a disc kernel costs pixels x kernel area.)
+class BitRaster {
+ public:
+  BitRaster(int rows, int cols)
+      : rows_(rows), cols_(cols), words_((cols + 63) / 64), bits_(static_cast<std::size_t>(rows) * words_, 0) {}
+  int rows() const { return rows_; }
+  int cols() const { return cols_; }
+  int words() const { return words_; }
+  uint64_t* row(int r) { return bits_.data() + static_cast<std::size_t>(r) * words_; }
+  const uint64_t* row(int r) const { return bits_.data() + static_cast<std::size_t>(r) * words_; }
+  void set(int r, int c) { row(r)[c >> 6] |= uint64_t{1} << (c & 63); }
+  /// The word-k mask of the columns [first, last].
+  static uint64_t columns_mask(int k, int first, int last) {
+    const int lo = std::max(first - 64 * k, 0), hi = std::min(last - 64 * k, 63);
+    if (lo > hi) return 0;
+    const uint64_t up_to_hi = hi == 63 ? ~uint64_t{0} : (uint64_t{1} << (hi + 1)) - 1;
+    return up_to_hi & ~((uint64_t{1} << lo) - 1);
+  }
+
+ private:
+  int rows_, cols_, words_;
+  std::vector<uint64_t> bits_;
+};
+
+// Bit c of the result is bit c - 1 (toward_higher) or c + 1 of the row: word k of it, given
+// the row's words k - 1, k and k + 1 (zero outside the row).
+inline uint64_t shifted_toward_higher(uint64_t below, uint64_t word) { return (word << 1) | (below >> 63); }
+inline uint64_t shifted_toward_lower(uint64_t word, uint64_t above) { return (word >> 1) | (above << 63); }
+
+// Every pixel within radius_px of a set pixel of `seeds` (the disc: rows dy with half-width
+// floor(sqrt(r^2 - dy^2))), clipped to the raster. Each non-empty seed row is widened by
+// 0 .. radius_px columns (one column per step), and each output row ORs the widening its
+// distance from the seed row allows: cost per seed row radius_px x words, whatever the
+// number of seeds.
+BitRaster dilate_by_disc(const BitRaster& seeds, int radius_px) {
+  const int rows = seeds.rows(), words = seeds.words();
+  std::vector<int> half_width(static_cast<std::size_t>(radius_px + 1));
+  for (int dy = 0; dy <= radius_px; ++dy) {
+    half_width[static_cast<std::size_t>(dy)] =
         static_cast<int>(std::floor(std::sqrt(static_cast<double>(radius_px * radius_px - dy * dy))));
   }
-  cv::Mat_<int> runs = cv::Mat_<int>::zeros(rows, cols + 1);
-  for (const cv::Point& seed : seeds) {
+  BitRaster out(rows, seeds.cols());
+  // widened[w * words + k]: word k of the seed row widened by w columns each side.
+  std::vector<uint64_t> widened(static_cast<std::size_t>(radius_px + 1) * words);
+  for (int y = 0; y < rows; ++y) {
+    const uint64_t* seed_row = seeds.row(y);
+    if (std::all_of(seed_row, seed_row + words, [](uint64_t word) { return word == 0; })) continue;
+    std::copy(seed_row, seed_row + words, widened.begin());
+    for (int w = 1; w <= radius_px; ++w) {
+      const uint64_t* narrower = widened.data() + static_cast<std::size_t>(w - 1) * words;
+      uint64_t* wider = widened.data() + static_cast<std::size_t>(w) * words;
+      for (int k = 0; k < words; ++k) {
+        const uint64_t below = k > 0 ? narrower[k - 1] : 0, above = k + 1 < words ? narrower[k + 1] : 0;
+        wider[k] = narrower[k] | shifted_toward_higher(below, narrower[k]) | shifted_toward_lower(narrower[k], above);
+      }
+    }
     for (int dy = -radius_px; dy <= radius_px; ++dy) {
-      const int r = seed.y + dy;
+      const int r = y + dy;
       if (r < 0 || r >= rows) continue;
-      const int w = half_width[static_cast<std::size_t>(dy + radius_px)];
-      ++runs(r, std::max(0, seed.x - w));
-      --runs(r, std::min(cols - 1, seed.x + w) + 1);
+      const uint64_t* source = widened.data() + static_cast<std::size_t>(half_width[static_cast<std::size_t>(std::abs(dy))]) * words;
+      uint64_t* target = out.row(r);
+      for (int k = 0; k < words; ++k) target[k] |= source[k];
     }
   }
-  cv::Mat out(rows, cols, CV_8UC1);
-  for (int r = 0; r < rows; ++r) {
-    const int* run = runs[r];
-    uint8_t* row = out.ptr<uint8_t>(r);
-    int depth = 0;
-    for (int c = 0; c < cols; ++c) {
-      depth += run[c];
-      row[c] = depth > 0 ? 255 : 0;
+  // Widening ran past the last column into the last word's spare bits.
+  const uint64_t last_word = BitRaster::columns_mask(words - 1, 0, seeds.cols() - 1);
+  for (int r = 0; r < rows; ++r) out.row(r)[words - 1] &= last_word;
+  return out;
+}
+
+// 255 where the raster is set, for OpenCV.
+cv::Mat to_mat(const BitRaster& raster) {
+  cv::Mat out(raster.rows(), raster.cols(), CV_8UC1);
+  std::vector<uint8_t> bytes(static_cast<std::size_t>(raster.words()) * 64);
+  for (int r = 0; r < raster.rows(); ++r) {
+    const uint64_t* row = raster.row(r);
+    for (int k = 0; k < raster.words(); ++k) {
+      for (int b = 0; b < 64; ++b) bytes[static_cast<std::size_t>(64 * k + b)] = ((row[k] >> b) & 1) ? 255 : 0;
     }
+    std::copy(bytes.begin(), bytes.begin() + raster.cols(), out.ptr<uint8_t>(r));
   }
   return out;
 }
@@ -268,37 +327,38 @@ Polygon2 concave_outline(const Polygon2& points, double alpha_m, double resoluti
   const double pad = alpha_m + 2.0 * resolution;
   const int cols = static_cast<int>(std::ceil((hi.x() - lo.x() + 2 * pad) / resolution)) + 1;
   const int rows = static_cast<int>(std::ceil((hi.y() - lo.y() + 2 * pad) / resolution)) + 1;
-  cv::Mat raster = cv::Mat::zeros(rows, cols, CV_8UC1);
+  BitRaster raster(rows, cols);
   const double origin_x = lo.x() - pad, origin_y = lo.y() - pad;
   for (const Eigen::Vector2f& p : points) {
-    const int c = static_cast<int>((p.x() - origin_x) / resolution);
-    const int r = static_cast<int>((p.y() - origin_y) / resolution);
-    raster.at<uint8_t>(r, c) = 255;
+    raster.set(static_cast<int>((p.y() - origin_y) / resolution), static_cast<int>((p.x() - origin_x) / resolution));
   }
   // Closing = dilation by the disc, then erosion, which is the complement of dilating the
-  // complement; the complement's dilation only needs its pixels that touch the set.
+  // complement; the complement's dilation only needs its pixels that touch the set (off the
+  // raster's border rows and columns).
   const int radius_px = std::max(1, static_cast<int>(std::lround(alpha_m / resolution)));
-  std::vector<cv::Point> seeds;
-  seeds.reserve(points.size());
-  for (int r = 0; r < rows; ++r) {
-    const uint8_t* row = raster.ptr<uint8_t>(r);
-    for (int c = 0; c < cols; ++c) {
-      if (row[c]) seeds.emplace_back(c, r);
-    }
-  }
-  const cv::Mat dilated = dilate_by_disc(seeds, radius_px, rows, cols);
-  seeds.clear();
+  const BitRaster dilated = dilate_by_disc(raster, radius_px);
+  const int words = dilated.words();
+  BitRaster touching(rows, cols);
   for (int r = 1; r + 1 < rows; ++r) {
-    const uint8_t* above = dilated.ptr<uint8_t>(r - 1);
-    const uint8_t* row = dilated.ptr<uint8_t>(r);
-    const uint8_t* below = dilated.ptr<uint8_t>(r + 1);
-    for (int c = 1; c + 1 < cols; ++c) {
-      if (!row[c] && (row[c - 1] | row[c + 1] | above[c] | below[c])) seeds.emplace_back(c, r);
+    const uint64_t* above = dilated.row(r - 1);
+    const uint64_t* row = dilated.row(r);
+    const uint64_t* below = dilated.row(r + 1);
+    uint64_t* out = touching.row(r);
+    for (int k = 0; k < words; ++k) {
+      const uint64_t left = k > 0 ? row[k - 1] : 0, right = k + 1 < words ? row[k + 1] : 0;
+      const uint64_t beside = shifted_toward_higher(left, row[k]) | shifted_toward_lower(row[k], right);
+      out[k] = ~row[k] & (beside | above[k] | below[k]) & BitRaster::columns_mask(k, 1, cols - 2);
     }
   }
-  raster = dilated & ~dilate_by_disc(seeds, radius_px, rows, cols);
+  const BitRaster eroded = dilate_by_disc(touching, radius_px);
+  for (int r = 0; r < rows; ++r) {
+    uint64_t* out = raster.row(r);
+    const uint64_t* set = dilated.row(r);
+    const uint64_t* cleared = eroded.row(r);
+    for (int k = 0; k < words; ++k) out[k] = set[k] & ~cleared[k];
+  }
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(raster, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::findContours(to_mat(raster), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
   if (contours.empty()) return {};
   std::size_t largest = 0;
   double largest_area = -1;

@@ -1,6 +1,7 @@
 #include "foothold/terrain_segmentation/region_grower.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -16,6 +17,9 @@ namespace foothold::terrain_segmentation {
 namespace {
 // Below this many points the least-squares plane is noisier than the seed's robust normal.
 constexpr int kMinPointsToRefit = 10;
+// Loops over a region's points in growing's (breadth-first) order ask for the neighbour list
+// of the point this many places ahead (the lists are scattered in that order).
+constexpr std::size_t kPrefetchAhead = 6;
 // A region absorbs adjacent regions of at most 1 / kFragmentShare its size. (At 1 / 4, a
 // block top took in a coplanar one beyond a lower block, through the fragments at the edges
 // between them, on the simulated lab course.)
@@ -70,7 +74,9 @@ void list_adjacent(const std::vector<uint32_t>& members, int r, const std::vecto
   adjacent->clear();
   const int* label = labels.data();
   int* listed = stamp->data();
-  for (const uint32_t m : members) {
+  for (std::size_t t = 0; t < members.size(); ++t) {
+    if (t + kPrefetchAhead < members.size()) neighbors.prefetch(members[t + kPrefetchAhead]);  // growing's order
+    const uint32_t m = members[t];
     const uint32_t* ids = neighbors.of(m);
     const int count = neighbors.size_of(m);
     for (int j = 0; j < count; ++j) {
@@ -285,31 +291,42 @@ void drop_feet_of_steep_faces(const std::vector<Eigen::Vector3f>& points, const 
 // of those that did are refitted.
 void adopt_points_without_normal(const std::vector<Eigen::Vector3f>& points,
                                  const std::vector<Eigen::Vector3f>& normals, const Neighborhoods& neighbors,
-                                 float max_distance, int min_points,
+                                 float max_distance, int min_points, int threads,
                                  std::vector<GrownRegion>* regions, std::vector<int>* labels) {
   constexpr int kPasses = 2;
   const std::size_t n = points.size();
   std::vector<uint8_t> changed(regions->size(), 0);
   std::vector<std::pair<uint32_t, int>> joins;
+  // Each pass reads the labels as they were before it: its scan runs on all threads, in
+  // fixed slices whose joins are applied in index order.
+  constexpr std::size_t kSlices = 8;
+  std::array<std::vector<std::pair<uint32_t, int>>, kSlices> slice_joins;
   for (int pass = 0; pass < kPasses; ++pass) {
-    joins.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if ((*labels)[i] != kLabelNone || normals[i].squaredNorm() > 0.5f) continue;
-      const uint32_t* ids = neighbors.of(i);
-      const int count = neighbors.size_of(i);
-      float best = max_distance;
-      int into = kLabelNone;
-      for (int j = 0; j < count; ++j) {
-        const int r = (*labels)[ids[j]];
-        if (r < 0 || static_cast<int>((*regions)[static_cast<std::size_t>(r)].points.size()) < min_points) continue;
-        const float distance = std::abs((*regions)[static_cast<std::size_t>(r)].plane.distance(points[i]));
-        if (distance < best) {
-          best = distance;
-          into = r;
+    parallel_for(kSlices, threads, 1, [&](std::size_t begin, std::size_t end, int) {
+      for (std::size_t slice = begin; slice < end; ++slice) {
+        std::vector<std::pair<uint32_t, int>>& found = slice_joins[slice];
+        found.clear();
+        for (std::size_t i = n * slice / kSlices; i < n * (slice + 1) / kSlices; ++i) {
+          if ((*labels)[i] != kLabelNone || normals[i].squaredNorm() > 0.5f) continue;
+          const uint32_t* ids = neighbors.of(i);
+          const int count = neighbors.size_of(i);
+          float best = max_distance;
+          int into = kLabelNone;
+          for (int j = 0; j < count; ++j) {
+            const int r = (*labels)[ids[j]];
+            if (r < 0 || static_cast<int>((*regions)[static_cast<std::size_t>(r)].points.size()) < min_points) continue;
+            const float distance = std::abs((*regions)[static_cast<std::size_t>(r)].plane.distance(points[i]));
+            if (distance < best) {
+              best = distance;
+              into = r;
+            }
+          }
+          if (into != kLabelNone) found.emplace_back(static_cast<uint32_t>(i), into);
         }
       }
-      if (into != kLabelNone) joins.emplace_back(static_cast<uint32_t>(i), into);
-    }
+    });
+    joins.clear();
+    for (const auto& found : slice_joins) joins.insert(joins.end(), found.begin(), found.end());
     for (const auto& [i, r] : joins) {
       (*labels)[i] = r;
       (*regions)[static_cast<std::size_t>(r)].points.push_back(i);
@@ -345,10 +362,12 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   }
   const std::vector<uint32_t> seeds = seeds_by_residual(residual_m, eligible);
 
-  // in_region: taken by the region being grown, a kept one or (absorb_fragments) a fragment
-  // waiting to be absorbed. may_seed: cleared for every
-  // point of a region, kept or discarded, so a noisy patch seeds at most once per point.
-  std::vector<uint8_t> in_region(n, 0);
+  // closed: not eligible, or taken by the region being grown, a kept one or
+  // (absorb_fragments) a fragment waiting to be absorbed (one byte to test per candidate).
+  // may_seed: cleared for every point of a region, kept or discarded, so a noisy patch seeds
+  // at most once per point.
+  std::vector<uint8_t> closed(n);
+  for (std::size_t i = 0; i < n; ++i) closed[i] = !eligible[i];
   std::vector<uint8_t> may_seed(eligible);
   const float max_distance = static_cast<float>(options_.max_plane_distance_m);
   const float min_cos = static_cast<float>(std::cos(options_.max_angle_deg * 3.14159265358979323846 / 180.0));
@@ -384,7 +403,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   members.reserve(n);
   IncrementalPlaneEstimator estimator;
   for (const uint32_t seed : seeds) {
-    if (!may_seed[seed] || in_region[seed]) continue;
+    if (!may_seed[seed] || closed[seed]) continue;
     estimator.reset();
     estimator.add(points[seed]);
     Plane plane;
@@ -392,18 +411,19 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     plane.d = -plane.normal.dot(points[seed]);
     members.clear();
     members.push_back(seed);
-    in_region[seed] = 1;
+    closed[seed] = 1;
     int next_fit = kMinPointsToRefit;
     for (std::size_t head = 0; head < members.size(); ++head) {
+      if (head + kPrefetchAhead < members.size()) neighbors.prefetch(members[head + kPrefetchAhead]);
       const uint32_t current = members[head];
       const uint32_t* ids = neighbors.of(current);
       const int count = neighbors.size_of(current);
       for (int j = 0; j < count; ++j) {  // nearest first
         const uint32_t candidate = ids[j];
-        if (in_region[candidate] || !eligible[candidate]) continue;
+        if (closed[candidate]) continue;
         if (std::abs(plane.distance(points[candidate])) >= max_distance) continue;
         if (normals[candidate].dot(plane.normal) < min_cos) continue;
-        in_region[candidate] = 1;
+        closed[candidate] = 1;
         members.push_back(candidate);
         estimator.add(points[candidate]);
         if (estimator.count() >= next_fit) {
@@ -418,7 +438,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     GrownRegion region;
     const bool fragment = static_cast<int>(members.size()) < options_.min_points;
     if (fragment ? !options_.absorb_fragments : !estimator.fit(up, &region.plane, &region.rms_m)) {
-      for (uint32_t m : members) in_region[m] = 0;
+      for (uint32_t m : members) closed[m] = 0;  // all eligible
       continue;
     }
     region.points = members;
@@ -436,7 +456,8 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   }
   if (options_.split_creases) split_creases(points, neighbors, &regions, labels);
   if (release) release_off_plane(points, neighbors, centroid_eligible, &regions, labels);
-  adopt_points_without_normal(points, normals, neighbors, max_distance, options_.min_points, &regions, labels);
+  adopt_points_without_normal(points, normals, neighbors, max_distance, options_.min_points, threads_, &regions,
+                              labels);
 
   // Small regions go now, after the fragments of a surface have joined it.
   std::vector<GrownRegion> kept;
@@ -457,12 +478,29 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
                                     std::vector<int>* labels) const {
   const std::size_t num_regions = regions->size();
   if (num_regions < 2) return;
-  // Adjacency is listed only for the regions that take part, when they do: each large one
-  // and each fragment once absorbed (a 150k-point sweep has ten thousand fragments and a
-  // hundred thousand links among them). From the current labels: a fragment absorbed
-  // earlier shows as the region that took it, which is skipped as the fragment would be.
+  // Adjacency is listed only for the regions that take part: the large ones (min_points)
+  // up front, on all threads, from the labels growing left, and each fragment once absorbed,
+  // from the current labels (a 150k-point sweep has ten thousand fragments and a hundred
+  // thousand links among them). A neighbour absorbed before a list is used shows in it as
+  // itself (a large region's list) or as the region that took it (a fragment's): both have
+  // an owner by then and are skipped alike.
   std::vector<int> stamp(num_regions, -1);
   std::vector<int> adjacent;
+  std::vector<uint32_t> large;
+  for (std::size_t r = 0; r < num_regions; ++r) {
+    if (static_cast<int>((*regions)[r].points.size()) >= options_.min_points) large.push_back(static_cast<uint32_t>(r));
+  }
+  std::vector<std::vector<int>> large_adjacent(num_regions);
+  {
+    std::vector<std::vector<int>> stamps(static_cast<std::size_t>(std::max(1, threads_)),
+                                         std::vector<int>(num_regions, -1));
+    parallel_for(large.size(), threads_, 1, [&](std::size_t begin, std::size_t end, int thread) {
+      for (std::size_t k = begin; k < end; ++k) {
+        list_adjacent((*regions)[large[k]].points, static_cast<int>(large[k]), *labels, neighbors,
+                      &stamps[static_cast<std::size_t>(thread)], &large_adjacent[large[k]]);
+      }
+    });
+  }
 
   // Largest first, each region takes in the adjacent fragments that lie on its plane, then
   // the fragments adjacent to those, and so on.
@@ -488,8 +526,7 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
     GrownRegion& into = (*regions)[big];
     IncrementalPlaneEstimator estimator;
     for (uint32_t m : into.points) estimator.add(points[m]);
-    list_adjacent(into.points, big, *labels, neighbors, &stamp, &adjacent);
-    queue.assign(adjacent.begin(), adjacent.end());
+    queue.assign(large_adjacent[big].begin(), large_adjacent[big].end());
     while (!queue.empty()) {
       const int small = queue.back();
       queue.pop_back();
@@ -519,7 +556,11 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
       }
       owner[small] = big;
       ++version;
-      list_adjacent(from.points, small, *labels, neighbors, &stamp, &adjacent);
+      if (static_cast<int>(from.points.size()) >= options_.min_points) {
+        adjacent.swap(large_adjacent[small]);
+      } else {
+        list_adjacent(from.points, small, *labels, neighbors, &stamp, &adjacent);
+      }
       for (uint32_t m : from.points) {
         estimator.add(points[m]);
         (*labels)[m] = big;

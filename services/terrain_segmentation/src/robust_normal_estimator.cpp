@@ -124,7 +124,7 @@ constexpr std::size_t kBlock = 32;
 // twice, for AVX2 + FMA and for the baseline x86-64 (picked at load time): the scoring and
 // least-squares loops run over 24 neighbours, three 8-wide steps instead of six 4-wide ones.
 FOOTHOLD_VECTOR_CLONES
-void estimate_range(const NormalTask& task, std::size_t begin, std::size_t end, float* xs_block, float* ys_block,
+void estimate_points(const NormalTask& task, std::size_t begin, std::size_t end, float* xs_block, float* ys_block,
                     float* zs_block) {
   const float threshold = task.threshold, threshold_sq = task.threshold_sq, radius_sq = task.radius_sq;
   const int min_neighbors = task.min_neighbors;
@@ -262,13 +262,15 @@ void estimate_range(const NormalTask& task, std::size_t begin, std::size_t end, 
 
 }  // namespace
 
-void RobustNormalEstimator::estimate(const std::vector<Eigen::Vector3f>& points,
-                                     const Neighborhoods& neighbors,
-                                     std::vector<Eigen::Vector3f>* normals,
-                                     std::vector<float>* residual_m) const {
-  const std::size_t n = points.size();
+void RobustNormalEstimator::start(std::size_t n, std::vector<Eigen::Vector3f>* normals,
+                                  std::vector<float>* residual_m) {
   normals->assign(n, Eigen::Vector3f::Zero());
   residual_m->assign(n, std::numeric_limits<float>::infinity());
+}
+
+void RobustNormalEstimator::estimate_range(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
+                                           std::size_t begin, std::size_t end, std::vector<Eigen::Vector3f>* normals,
+                                           std::vector<float>* residual_m, std::vector<float>* scratch) const {
   NormalTask task;
   task.points = points.data();
   task.neighbors = &neighbors;
@@ -279,11 +281,20 @@ void RobustNormalEstimator::estimate(const std::vector<Eigen::Vector3f>& points,
   task.min_neighbors = std::max(2, options_.min_neighbors);
   task.normals = normals->data();
   task.residual_m = residual_m->data();
-  parallel_for(n, threads_, 1024, [&](std::size_t begin, std::size_t end, int) {
-    // Neighbour offsets as separate x, y, z arrays so the scoring loop vectorizes.
-    const std::size_t room = kBlock * static_cast<std::size_t>(padded(neighbors.stride));
-    std::vector<float> xs(room), ys(room), zs(room);
-    estimate_range(task, begin, end, xs.data(), ys.data(), zs.data());
+  // Neighbour offsets as separate x, y, z arrays so the scoring loop vectorizes.
+  const std::size_t room = kBlock * static_cast<std::size_t>(padded(neighbors.stride));
+  if (scratch->size() < 3 * room) scratch->resize(3 * room);
+  estimate_points(task, begin, end, scratch->data(), scratch->data() + room, scratch->data() + 2 * room);
+}
+
+void RobustNormalEstimator::estimate(const std::vector<Eigen::Vector3f>& points,
+                                     const Neighborhoods& neighbors,
+                                     std::vector<Eigen::Vector3f>* normals,
+                                     std::vector<float>* residual_m) const {
+  start(points.size(), normals, residual_m);
+  std::vector<std::vector<float>> scratch(static_cast<std::size_t>(std::max(1, threads_)));
+  parallel_for(points.size(), threads_, 1024, [&](std::size_t begin, std::size_t end, int thread) {
+    estimate_range(points, neighbors, begin, end, normals, residual_m, &scratch[static_cast<std::size_t>(thread)]);
   });
 }
 

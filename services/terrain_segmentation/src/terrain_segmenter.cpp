@@ -146,7 +146,10 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   }
   result.up = up;
   result.R_AC = Eigen::Quaternionf::FromTwoVectors(up, Eigen::Vector3f::UnitZ()).toRotationMatrix();
-  for (Eigen::Vector3f& p : points) p = result.R_AC * p;
+  const Eigen::Matrix3f R_AC = result.R_AC;
+  parallel_for(points.size(), threads, 16384, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) points[i] = R_AC * points[i];
+  });
   const GroundModel ground = find_ground(points, options.ground, threads);
   std::vector<Eigen::Vector3f> working, ground_points;
   working.reserve(points.size());
@@ -159,10 +162,19 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
   result.timing_ms.ground = clock.lap_ms();
 
   // 3. Robust normals over bounded neighbourhoods.
-  const Neighborhoods neighbors = build_neighborhoods(&working, options.neighborhood, threads);
+  // Each run of columns gets its normals as soon as its lists are complete, on the thread
+  // that built them.
+  const RobustNormalEstimator estimator(options.normals, options.neighborhood.radius_m, threads);
   std::vector<Eigen::Vector3f> normals;
   std::vector<float> residual_m;
-  RobustNormalEstimator(options.normals, options.neighborhood.radius_m, threads).estimate(working, neighbors, &normals, &residual_m);
+  RobustNormalEstimator::start(working.size(), &normals, &residual_m);
+  std::vector<std::vector<float>> normal_scratch(static_cast<std::size_t>(threads));
+  const Neighborhoods neighbors = build_neighborhoods(
+      &working, options.neighborhood, threads,
+      [&](const Neighborhoods& lists, std::size_t begin, std::size_t end, int thread) {
+        estimator.estimate_range(working, lists, begin, end, &normals, &residual_m,
+                                 &normal_scratch[static_cast<std::size_t>(thread)]);
+      });
   result.timing_ms.normals = clock.lap_ms();
 
   // 4. Filter by normal.

@@ -16,6 +16,9 @@ namespace {
 // is fixed, whatever the thread count, so the output is the same for any thread count.
 constexpr int kPartitions = 2;
 constexpr uint64_t kNotFinite = ~uint64_t{0};
+// Filling a partition's map asks for the slot of the point this many places ahead (at 5 mm
+// nearly every point is a voxel of its own, and each new key a cache miss).
+constexpr std::size_t kPrefetchAhead = 8;
 
 int partition_of(uint64_t key) { return static_cast<int>((key ^ (key >> 21) ^ (key >> 42)) & 1); }
 
@@ -66,6 +69,7 @@ bool voxel_downsample(const std::vector<Eigen::Vector3f>& points, double leaf_m,
         count += static_cast<std::size_t>((keys[i] != kNotFinite) & (partition_of(keys[i]) == static_cast<int>(part)));
       }
       for (std::size_t m = 0; m < count && !too_many; ++m) {
+        if (m + kPrefetchAhead < count) voxels.prefetch(keys[members[m + kPrefetchAhead]]);
         const std::size_t i = members[m];
         const uint64_t key = keys[i];
         const int32_t id = voxels.insert(key);
@@ -86,10 +90,14 @@ bool voxel_downsample(const std::vector<Eigen::Vector3f>& points, double leaf_m,
   for (const Partition& part : parts) total += part.sums.size();
   if (too_many || total > max_voxels) return false;
   out->resize(total);
-  std::size_t next = 0;
-  for (const Partition& part : parts) {
-    for (std::size_t v = 0; v < part.sums.size(); ++v) (*out)[next++] = (part.sums[v] / part.counts[v]).cast<float>();
-  }
+  parallel_for(kPartitions, threads, 1, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t part = begin; part < end; ++part) {
+      std::size_t next = 0;
+      for (std::size_t before = 0; before < part; ++before) next += parts[before].sums.size();
+      const Partition& mine = parts[part];
+      for (std::size_t v = 0; v < mine.sums.size(); ++v) (*out)[next + v] = (mine.sums[v] / mine.counts[v]).cast<float>();
+    }
+  });
   return true;
 }
 

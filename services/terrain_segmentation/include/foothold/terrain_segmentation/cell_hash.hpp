@@ -64,6 +64,14 @@ class CellHashMap {
 
   int32_t size() const { return size_; }
 
+  /// Asks the cache for the slot where `key` is looked up first: a loop over keys in no
+  /// spatial order calls it some keys ahead, each lookup being a cache miss otherwise.
+  void prefetch(uint64_t key) const {
+    const std::size_t slot = hash(key);
+    __builtin_prefetch(keys_.data() + slot);
+    __builtin_prefetch(ids_.data() + slot);
+  }
+
  private:
   static constexpr uint64_t kEmpty = ~uint64_t{0};  // never a valid key (top bit unused)
   void allocate(std::size_t entries) {

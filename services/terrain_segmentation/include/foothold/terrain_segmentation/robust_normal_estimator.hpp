@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -27,6 +28,16 @@ class RobustNormalEstimator {
   /// Deterministic for any thread count: each point draws from its own random stream.
   void estimate(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
                 std::vector<Eigen::Vector3f>* normals, std::vector<float>* residual_m) const;
+
+  /// estimate() in parts, as the lists become complete (build_neighborhoods' on_lists):
+  /// start() sizes normals and residual_m for n points with none yet; estimate_range() then
+  /// sets them for points [begin, end), whose lists must be complete, on the calling thread
+  /// (ranges may run concurrently; scratch, one per thread, is sized on first use). The
+  /// results are estimate()'s.
+  static void start(std::size_t n, std::vector<Eigen::Vector3f>* normals, std::vector<float>* residual_m);
+  void estimate_range(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors, std::size_t begin,
+                      std::size_t end, std::vector<Eigen::Vector3f>* normals, std::vector<float>* residual_m,
+                      std::vector<float>* scratch) const;
 
  private:
   SegmentationOptions::Normals options_;
