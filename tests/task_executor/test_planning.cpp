@@ -115,90 +115,13 @@ TEST(Planning, StanceSolesBecomeRegionsExactlyUnderTheFeet) {
   stance.left_W = make_isometry(1.0, 0.13, 0.2, 0, 0.1, 0.3);
   stance.right_W = make_isometry(1.0, -0.13, 0.2, 0, 0, 0);
   PlanningOptions options;
-  // Nothing seen under the feet: each region is the sole grown on every side.
-  const auto iris = stance_iris_regions(stance, foothold::planar_region_list_t{}, {}, 0.0, options);
+  const auto iris = stance_iris_regions(stance, 0.0, options);
   ASSERT_EQ(iris.size(), 2u);
   // After the edge margin, each region is the sole and 1 cm: its centre is in, 14 cm ahead out.
   const Eigen::Vector3d centre(1.0, -0.13, 0.0), ahead(1.14, -0.13, 0.0);
   EXPECT_TRUE(satisfies(iris[1], centre));
   EXPECT_FALSE(satisfies(iris[1], ahead));
   EXPECT_NEAR(iris[1].seed_pose.translation.z, 0.2, 1e-6);
-}
-
-// The stereo stairs' third tread down as fusion gave it (true x 4.10-4.40 at z 0.32, fused
-// 4.149-4.412), the left foot on it with its toe at 4.407: the sole region may not reach
-// past the seen nose (a foot stepping in place crept off it, 1 cm of slack per step), but
-// keeps the slack where the tread goes on (behind, sideways) and where nothing is seen.
-TEST(Planning, ASoleRegionEndsAtTheSeenEdgeOfTheTreadItStandsOn) {
-  PlanningOptions options;
-  options.edge_margin_m = 0.0;  // config/task_executor.yaml: the planner applies its own
-  Stance stance;
-  stance.left_W = make_isometry(4.282, 0.08, 0.32, 0, 0, 0);
-  stance.right_W = make_isometry(4.282, -0.18, 0.32, 0, 0, 0);
-  const auto tread = list_of({square_region(3, 4.149, -0.61, 4.412, 0.61, 0.32)});
-  const auto iris = stance_iris_regions(stance, tread, {}, 0.0, options);
-  ASSERT_EQ(iris.size(), 2u);
-  const drc::iris_region_t& left = iris[0];
-  const double toe = 4.282 + 0.125, heel = 4.282 - 0.125;
-  EXPECT_TRUE(satisfies(left, {toe, 0.08, 0.0})) << "the sole itself is always in";
-  EXPECT_TRUE(satisfies(left, {heel, 0.08, 0.0}));
-  EXPECT_FALSE(satisfies(left, {4.4125, 0.08, 0.0})) << "past the seen nose";
-  EXPECT_TRUE(satisfies(left, {heel - 0.0074, 0.08, 0.0})) << "the tread goes on 8 mm behind the heel";
-  EXPECT_TRUE(satisfies(left, {4.28, 0.08 + 0.075 + 0.0099, 0.0})) << "sideways on the tread";
-  // The same foot with nothing seen under it: the full centimetre, nose or not.
-  const auto blind = stance_iris_regions(stance, foothold::planar_region_list_t{}, {}, 0.0, options);
-  EXPECT_TRUE(satisfies(blind[0], {toe + 0.0099, 0.08, 0.0}));
-  // A tread seen 5 cm lower is not the one the foot stands on.
-  const auto lower = list_of({square_region(3, 4.149, -0.61, 4.412, 0.61, 0.27)});
-  EXPECT_TRUE(satisfies(stance_iris_regions(stance, lower, {}, 0.0, options)[0], {toe + 0.0099, 0.08, 0.0}));
-}
-
-// Stepping in place on a tread the snapshot no longer shows (stereo stairs, step 2 down after
-// fusion restarted its volume: true x 3.80-4.10, seen 3.80-4.09 when the foot was planned
-// there): the memory keeps the seen tread although each step in place was planned on a sole
-// region, and the sole regions end at its nose. With full slack the feet crept from 3.95 to
-// 4.00 and one landed at 88.5 % support.
-TEST(Planning, ASoleRegionEndsAtTheRememberedEdgeOfATreadNoLongerSeen) {
-  PlanningOptions options;
-  options.edge_margin_m = 0.0;
-  Stance stance;
-  stance.left_W = make_isometry(3.956, 0.11, 0.52, 0, 0, 0);
-  stance.right_W = make_isometry(3.95, -0.15, 0.52, 0, 0, 0);
-  // The step onto the tread, planned on the segmented tread (request region 0).
-  const auto tread = make_iris_regions(list_of({square_region(1, 3.80, -0.59, 4.09, 0.59, 0.52)}), 0.0, options);
-  ASSERT_EQ(tread.size(), 1u);
-  const auto step = [](const Eigen::Isometry3d& X_WF, bool right, int region) {
-    drc::footstep_plan_t plan{};
-    drc::footstep_t f{};
-    f.pos = to_position_3d(X_WF);
-    f.is_right_foot = right;
-    plan.footsteps = {f};
-    plan.num_steps = 1;
-    plan.iris_region_assignments = {region};
-    return plan;
-  };
-  FootholdMemory memory;
-  drc::footstep_plan_t onto = step(stance.left_W, false, 0);
-  onto.iris_regions = tread;
-  memory.on_commit(onto, stance, {true});
-  // Then a step in place 4 mm on, planned on the foot's sole region (request region 1 of 2).
-  const Stance before = stance;
-  stance.left_W = make_isometry(3.96, 0.11, 0.52, 0, 0, 0);
-  drc::footstep_plan_t in_place = step(stance.left_W, false, 1);
-  in_place.iris_regions = {tread[0], stance_iris_regions(before, {}, {}, 0.0, options)[0]};
-  memory.on_commit(in_place, before, {true, false});
-  const auto remembered = memory.under(stance);
-  ASSERT_EQ(remembered.size(), 1u);
-  EXPECT_TRUE(remembered[0].perceived) << "the step in place replaced the tread by a sole";
-
-  const auto soles = stance_iris_regions(stance, foothold::planar_region_list_t{}, remembered, 0.0, options);
-  const double toe = 3.96 + 0.125;
-  EXPECT_TRUE(satisfies(soles[0], {toe, 0.11, 0.0}));
-  EXPECT_FALSE(satisfies(soles[0], {4.0925, 0.11, 0.0})) << "past the remembered nose";
-  EXPECT_TRUE(satisfies(soles[0], {3.96 - 0.125 - 0.0099, 0.11, 0.0})) << "the tread goes on behind";
-  EXPECT_TRUE(satisfies(soles[0], {3.96, 0.11 + 0.075 + 0.0099, 0.0})) << "and sideways";
-  // Nothing known under the right foot: the full centimetre.
-  EXPECT_TRUE(satisfies(soles[1], {3.95 + 0.125 + 0.0099, -0.15, 0.0}));
 }
 
 TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {

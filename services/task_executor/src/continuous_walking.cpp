@@ -157,16 +157,10 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
                   "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
     return;
   }
-  const std::vector<FootholdMemory::Remembered> remembered = footholds_.under(event_.expected);
-  perceived_.assign(iris.size(), true);
-  for (auto& sole : stance_iris_regions(event_.expected, regions, remembered, yaw_of(goal_W.linear()), planning_)) {
+  for (auto& sole : stance_iris_regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
     iris.push_back(std::move(sole));
-    perceived_.push_back(false);
   }
-  for (const auto& held : remembered) {
-    iris.push_back(held.region);
-    perceived_.push_back(held.perceived);
-  }
+  for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
   plan_request_utime_ = stack.now_utime();
   stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), planning_,
@@ -196,7 +190,7 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
   stack.commit_plan(reply.plan);
   queued_ = reply.plan.footsteps;
   queued_next_ = 0;
-  footholds_.on_commit(reply.plan, event_.expected, perceived_);
+  footholds_.on_commit(reply.plan, event_.expected);
   record_.commit_utime = stack.now_utime();
   record_.n_steps = reply.plan.num_steps;
   finish_replan(stack, Outcome::OUTCOME_COMMITTED, "committed " + std::to_string(reply.plan.num_steps) + " steps");

@@ -175,114 +175,20 @@ std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_
   return out;
 }
 
-namespace {
-
-// Is p (xy) inside the polygon, either orientation?
-bool contains_xy(const std::vector<std::vector<float>>& poly, const Eigen::Vector2d& p) {
-  const std::size_t k = poly.size();
-  if (k < 3) return false;
-  int sign = 0;
-  for (std::size_t i = 0; i < k; ++i) {
-    const Eigen::Vector2d a(poly[i][0], poly[i][1]), b(poly[(i + 1) % k][0], poly[(i + 1) % k][1]);
-    const double c = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
-    if (std::abs(c) < 1e-12) continue;
-    const int s = c > 0 ? 1 : -1;
-    if (sign != 0 && s != sign) return false;
-    sign = s;
-  }
-  return true;
-}
-
-constexpr double kOnPlane_m = 0.02;
-
-// Does a walkable piece (or hull) of `regions` hold the point p_W: inside it seen from
-// above, and its plane within kOnPlane_m of p_W there?
-bool on_walkable(const foothold::planar_region_list_t& regions, const Eigen::Vector3d& p_W,
-                 const PlanningOptions& options) {
-  for (const auto& region : regions.regions) {
-    if (!walkable(region, options)) continue;
-    const Eigen::Vector3d n(region.normal[0], region.normal[1], region.normal[2]);
-    const double z = -(n.x() * p_W.x() + n.y() * p_W.y() + region.offset) / n.z();
-    if (std::abs(z - p_W.z()) > kOnPlane_m) continue;
-    if (region.n_convex_pieces > 0) {
-      for (const auto& piece : region.convex_pieces) {
-        if (contains_xy(piece.vertices, p_W.head<2>())) return true;
-      }
-    } else if (contains_xy(region.hull, p_W.head<2>())) {
-      return true;
-    }
-  }
-  return false;
-}
-
-// The same for an iris region: its x-y rows (those without a yaw term) and the plane of
-// its seed pose.
-bool on_iris(const drc::iris_region_t& region, const Eigen::Vector3d& p_W) {
-  const int m = region.lin_con.m;
-  if (region.lin_con.n != 3 || static_cast<int>(region.lin_con.A.size()) != 3 * m) return false;
-  for (int row = 0; row < m; ++row) {
-    const double* A = region.lin_con.A.data();
-    if (std::abs(A[2 * m + row]) > 1e-9) continue;
-    if (A[row] * p_W.x() + A[m + row] * p_W.y() > region.lin_con.b[row] + 1e-9) return false;
-  }
-  const Eigen::Isometry3d X_WR = to_isometry(region.seed_pose);
-  const Eigen::Vector3d n = X_WR.linear().col(2);
-  if (std::abs(n.z()) < 0.5) return false;
-  const Eigen::Vector3d t = X_WR.translation();
-  const double z = t.z() - (n.x() * (p_W.x() - t.x()) + n.y() * (p_W.y() - t.y())) / n.z();
-  return std::abs(z - p_W.z()) <= kOnPlane_m;
-}
-
-}  // namespace
-
-std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, const foothold::planar_region_list_t& regions,
-                                                    const std::vector<FootholdMemory::Remembered>& remembered,
-                                                    double heading_rad, const PlanningOptions& options) {
-  const auto known = [&](const Eigen::Vector3d& p_W) {
-    if (on_walkable(regions, p_W, options)) return true;
-    for (const auto& r : remembered) {
-      if (r.perceived && on_iris(r.region, p_W)) return true;
-    }
-    return false;
-  };
-  // Grown by the edge margin, so that after it the region is the sole itself, plus 1 cm: a
-  // region exactly the size of a foot has no room for a foot centre, and the planner
-  // (rightly) drops such regions.
-  constexpr double kSlack_m = 0.01;
-  constexpr int kTries = 4;  // slack tried in quarters, the widest that stays supported wins
-  const double slack = options.edge_margin_m + kSlack_m;
-  const double hx = 0.5 * options.foot_length_m, hy = 0.5 * options.foot_width_m;
+std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
+                                                    const PlanningOptions& options) {
   std::vector<drc::iris_region_t> out;
   for (const Eigen::Isometry3d* X_WF : {&stance.left_W, &stance.right_W}) {
-    // Slack beyond the sole's front, back, left and right edges (sole frame).
-    double reach[4] = {slack, slack, slack, slack};
-    if (known(X_WF->translation())) {
-      // Its edge, and the two ends of it, each moved out by e: on terrain that is seen?
-      const Eigen::Vector2d outward[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-      for (int side = 0; side < 4; ++side) {
-        const Eigen::Vector2d u = outward[side];
-        const Eigen::Vector2d along(-u.y(), u.x());
-        const double to_edge = side < 2 ? hx : hy, half_edge = side < 2 ? hy : hx;
-        reach[side] = 0.0;
-        for (int t = kTries; t > 0; --t) {
-          const double e = slack * t / kTries;
-          bool held = true;
-          for (const double w : {-half_edge, 0.0, half_edge}) {
-            const Eigen::Vector2d q = (to_edge + e) * u + w * along;
-            held = held && known(*X_WF * Eigen::Vector3d(q.x(), q.y(), 0.0));
-          }
-          if (held) {
-            reach[side] = e;
-            break;
-          }
-        }
-      }
-    }
     const Eigen::Vector3d n = X_WF->linear().col(2);
     const double normal[3] = {n.x(), n.y(), n.z()};
+    // Grown by the edge margin, so that after it the region is the sole itself, plus 1 cm:
+    // a region exactly the size of a foot has no room for a foot centre, and the planner
+    // (rightly) drops such regions.
+    constexpr double kSlack_m = 0.01;
+    const double hx = 0.5 * options.foot_length_m + options.edge_margin_m + kSlack_m;
+    const double hy = 0.5 * options.foot_width_m + options.edge_margin_m + kSlack_m;
     std::vector<std::vector<float>> sole;
-    for (const auto& [u, v] : {std::pair{hx + reach[0], -hy - reach[3]}, {hx + reach[0], hy + reach[2]},
-                               {-hx - reach[1], hy + reach[2]}, {-hx - reach[1], -hy - reach[3]}}) {
+    for (const auto& [u, v] : {std::pair{hx, -hy}, {hx, hy}, {-hx, hy}, {-hx, -hy}}) {
       const Eigen::Vector3d p = *X_WF * Eigen::Vector3d(u, v, 0.0);
       sole.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
     }
@@ -307,36 +213,23 @@ std::vector<const FootholdMemory::Held*> FootholdMemory::matching(const Stance& 
   return out;
 }
 
-void FootholdMemory::on_commit(const drc::footstep_plan_t& plan, const Stance& stance,
-                               const std::vector<bool>& perceived) {
-  constexpr double kInPlace_m = 0.03;
-  const std::vector<const Held*> now = matching(stance);
+void FootholdMemory::on_commit(const drc::footstep_plan_t& plan, const Stance& stance) {
   std::vector<Held> next;
-  for (const Held* h : now) next.push_back(*h);
+  for (const Held* h : matching(stance)) next.push_back(*h);
   const size_t n = std::min(plan.footsteps.size(), plan.iris_region_assignments.size());
   for (size_t i = 0; i < n; ++i) {
     const int k = plan.iris_region_assignments[i];
     if (k < 0 || k >= static_cast<int>(plan.iris_regions.size())) continue;
     const drc::footstep_t& f = plan.footsteps[i];
-    const bool right = f.is_right_foot != 0;
-    const Eigen::Vector3d p_W(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z);
-    Held step{right, p_W, {plan.iris_regions[k], k < static_cast<int>(perceived.size()) && perceived[k]}};
-    if (!step.remembered.perceived) {
-      const Eigen::Vector3d& stood_W = (right ? stance.right_W : stance.left_W).translation();
-      for (const Held* h : now) {
-        if (h->right == right && h->remembered.perceived && (p_W - stood_W).norm() <= kInPlace_m) {
-          step.remembered = h->remembered;
-        }
-      }
-    }
-    next.push_back(std::move(step));
+    next.push_back({f.is_right_foot != 0, Eigen::Vector3d(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z),
+                    plan.iris_regions[k]});
   }
   held_ = std::move(next);
 }
 
-std::vector<FootholdMemory::Remembered> FootholdMemory::under(const Stance& stance) const {
-  std::vector<Remembered> out;
-  for (const Held* h : matching(stance)) out.push_back(h->remembered);
+std::vector<drc::iris_region_t> FootholdMemory::under(const Stance& stance) const {
+  std::vector<drc::iris_region_t> out;
+  for (const Held* h : matching(stance)) out.push_back(h->region);
   return out;
 }
 

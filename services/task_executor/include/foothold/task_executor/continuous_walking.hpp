@@ -75,7 +75,6 @@ class ContinuousWalkTask : public Task {
   int64_t plan_request_utime_ = 0;
   foothold::replan_latency_t record_{};
   FootholdMemory footholds_;
-  std::vector<bool> perceived_;  // per iris region of the request in flight: from the sensors, not a sole
   // The plan the robot is walking (the last committed) and which of its steps lifts off next.
   std::vector<drc::footstep_t> queued_;
   std::size_t queued_next_ = 0;

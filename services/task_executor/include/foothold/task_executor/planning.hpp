@@ -57,49 +57,33 @@ struct PlanningOptions {
 std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_list_t& regions,
                                                   double heading_rad, const PlanningOptions& options);
 
+/// The soles of the stance as two regions: where the robot stands holds it, whether or not
+/// the sensors see it (the LIDAR rarely sees under its own feet), so a plan can always start.
+std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
+                                                    const PlanningOptions& options);
+
 /// The regions the feet stand on, from the plans that placed them. The sensors rarely see
 /// the ground around the robot's own feet (the legs hide it: a stair tread under a foot comes
 /// out as slivers too small for the other foot), but the snapshot that planned each foothold
 /// did, and the planner may use that region again.
 class FootholdMemory {
  public:
-  struct Remembered {
-    drc::iris_region_t region;
-    bool perceived = false;  // a segmented region (or one remembered from one), not a sole
-  };
   /// Keeps what is under `stance` (the stance the plan starts from) and adds each step of a
-  /// committed plan with the iris region it was assigned to; `perceived[k]` tells whether the
-  /// plan's region k came from the sensors. A step assigned to a sole region within 3 cm of
-  /// where that foot stood keeps the foot's perceived region instead: a foot stepping in
-  /// place stays on what it was planned onto, and the memory must not forget it.
-  void on_commit(const drc::footstep_plan_t& plan, const Stance& stance, const std::vector<bool>& perceived);
+  /// committed plan with the iris region it was assigned to.
+  void on_commit(const drc::footstep_plan_t& plan, const Stance& stance);
   /// The remembered regions of the footholds `stance` stands on: a remembered step of the
-  /// same foot within 3 cm of it, left foot first.
-  std::vector<Remembered> under(const Stance& stance) const;
+  /// same foot within 3 cm of it.
+  std::vector<drc::iris_region_t> under(const Stance& stance) const;
 
  private:
   struct Held {
     bool right = false;
     Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
-    Remembered remembered;
+    drc::iris_region_t region;
   };
   std::vector<const Held*> matching(const Stance& stance) const;
   std::vector<Held> held_;
 };
-
-/// The soles of the stance as two regions: where the robot stands holds it, whether or not
-/// the sensors see it (the LIDAR rarely sees under its own feet), so a plan can always start.
-/// Each is the sole grown by options.edge_margin_m plus 1 cm of slack on every side (room for
-/// a foot centre), on the foot's plane, except where the foot is known to stand on terrain:
-/// its centre on a walkable piece of `regions` or on a perceived region of `remembered`
-/// (within 2 cm of its plane). Then each side's slack reaches only as far as such terrain
-/// does, never inside the sole. A foot stepping in place can shuffle on what it stands on,
-/// but not past its seen edge: recentred on every landing, full slack let the goal cost move
-/// a foot on a stair tread forward by it on each step (stereo stairs: x 4.28 -> 4.30 m, past
-/// the nose, a fall at 88.5 % support).
-std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, const foothold::planar_region_list_t& regions,
-                                                    const std::vector<FootholdMemory::Remembered>& remembered,
-                                                    double heading_rad, const PlanningOptions& options);
 
 /// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
 /// itself when closer), facing along that direction; z from the stance.
