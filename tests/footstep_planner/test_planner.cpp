@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 using namespace foothold::footstep_planner;
 
 namespace {
@@ -27,6 +29,18 @@ void expect_reaches_goal(const Problem& problem, const PlannerParams& params, co
   EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
   EXPECT_LT(goal_miss_m(problem, plan.steps), params.goal_tolerance_m);
   EXPECT_LE(static_cast<int>(plan.steps.size()), params.max_steps);
+}
+
+// Plans with no wall-clock limit that matters and checks that the search proved the optimum
+// within `node_budget` nodes: the node count, not the time, is what the budget tests assert.
+void expect_proven_within(const Problem& problem, long node_budget, const std::string& what) {
+  PlannerParams params = test_params();
+  params.timeout_s = 30.0;
+  const Plan plan = plan_footsteps(problem, params);
+  expect_reaches_goal(problem, params, plan);
+  EXPECT_EQ(plan.status, PlanStatus::kOptimal) << what << ": " << plan.message;
+  EXPECT_LE(plan.gap, params.relative_gap) << what;
+  EXPECT_LE(plan.nodes, node_budget) << what;
 }
 
 }  // namespace
@@ -379,14 +393,7 @@ TEST(Planner, SevenByFourStonesAreProvenWithinANodeBudget) {
   // 30 stones crossed diagonally: counting the region-graph steps between stones (not only
   // their distance) keeps each step's candidates few enough for the goal stance's regions
   // to be chosen first; proven in ~730 nodes (3 200 before).
-  const Problem p = scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05);
-  PlannerParams params = test_params();
-  params.timeout_s = 30.0;  // the node count is what is asserted
-  const Plan plan = plan_footsteps(p, params);
-  expect_reaches_goal(p, params, plan);
-  EXPECT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
-  EXPECT_LE(plan.gap, params.relative_gap);
-  EXPECT_LE(plan.nodes, 1500);
+  expect_proven_within(scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05), 1500, "7 x 4 stones");
 }
 
 TEST(Planner, StairsAreProvenWithinANodeBudget) {
@@ -394,16 +401,7 @@ TEST(Planner, StairsAreProvenWithinANodeBudget) {
   // over the sequences of treads the steps can use (a step climbs at most one 0.15 m tread)
   // instead of by the QP's ramp between them: proven in about 3 000 nodes each way (5 252 up
   // and 4 969 down before). Bonmin checks the same bound on a smaller staircase.
-  for (bool down : {false, true}) {
-    const Problem p = scenes::stairs(4, 0.15, down);
-    PlannerParams params = test_params();
-    params.timeout_s = 30.0;  // the node count is what is asserted
-    const Plan plan = plan_footsteps(p, params);
-    expect_reaches_goal(p, params, plan);
-    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << (down ? "down: " : "up: ") << plan.message;
-    EXPECT_LE(plan.gap, params.relative_gap);
-    EXPECT_LE(plan.nodes, 3600) << (down ? "down" : "up");
-  }
+  for (bool down : {false, true}) expect_proven_within(scenes::stairs(4, 0.15, down), 3600, down ? "down" : "up");
 }
 
 TEST(Planner, TiltedBlocksAndStonesAreProvenWithinANodeBudget) {
@@ -411,17 +409,6 @@ TEST(Planner, TiltedBlocksAndStonesAreProvenWithinANodeBudget) {
   // region before their yaw sector, so a block or stone that cannot win is pruned once
   // rather than once per sector: the tilted blocks proven in about 2 250 nodes (4 247 at
   // the start of this pass), the 4 × 3 stones in about 530 (998).
-  const std::pair<Problem, long> cases[] = {
-      {scenes::tilted_blocks(10 * M_PI / 180), 3000},
-      {scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05), 700},
-  };
-  for (const auto& [p, budget] : cases) {
-    PlannerParams params = test_params();
-    params.timeout_s = 30.0;  // the node count is what is asserted
-    const Plan plan = plan_footsteps(p, params);
-    expect_reaches_goal(p, params, plan);
-    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
-    EXPECT_LE(plan.gap, params.relative_gap);
-    EXPECT_LE(plan.nodes, budget) << p.regions.size() << " regions";
-  }
+  expect_proven_within(scenes::tilted_blocks(10 * M_PI / 180), 3000, "tilted blocks");
+  expect_proven_within(scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05), 700, "4 x 3 stones");
 }

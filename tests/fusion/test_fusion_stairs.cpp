@@ -86,6 +86,22 @@ void keep_near_the_treads(const std::vector<Eigen::Vector3f>& points_W, std::vec
   }
 }
 
+// The stairs course, the simulator with the stereo-mode neck (55 deg) and its left camera as
+// fusion models it.
+struct StairsRig {
+  ft::World world{ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml")};
+  fm::SimOptions sim =
+      fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
+  ff::PinholeCamera camera;
+  StairsRig() {
+    sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);
+    camera.width = sim.stereo.width, camera.height = sim.stereo.height;
+    camera.fx = sim.stereo.fx_px, camera.fy = sim.stereo.fy_px;
+    camera.cx = sim.stereo.cx_px, camera.cy = sim.stereo.cy_px;
+    camera.baseline_m = sim.stereo.baseline_m;
+  }
+};
+
 struct StairsWalk {
   std::vector<Eigen::Vector3f> fused_W;     // whole-volume cloud after the walk
   std::vector<Eigen::Vector3f> seen_W;      // every pixel's true surface point, all frames
@@ -97,16 +113,11 @@ struct StairsWalk {
 // `true_depth`: fuse the simulator's exact depth instead of its filtered stereo.
 StairsWalk walk_the_landing(double x0, double x1, double step_m, int frames_per_stance, bool true_depth) {
   const ff::FusionOptions options;
-  const ft::World world(ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml"));
-  fm::SimOptions sim =
-      fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
-  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);  // the stereo neck
+  const StairsRig rig;
+  const ft::World& world = rig.world;
+  const fm::SimOptions& sim = rig.sim;
+  const ff::PinholeCamera& camera = rig.camera;
   fm::StereoSimulator stereo(world, sim.stereo, 3);
-  ff::PinholeCamera camera;
-  camera.width = sim.stereo.width, camera.height = sim.stereo.height;
-  camera.fx = sim.stereo.fx_px, camera.fy = sim.stereo.fy_px;
-  camera.cx = sim.stereo.cx_px, camera.cy = sim.stereo.cy_px;
-  camera.baseline_m = sim.stereo.baseline_m;
   ff::StereoFusion fusion(camera, options);
   foothold::stereo_filter::SpeckleFilter speckle_filter;
 
@@ -239,16 +250,11 @@ TEST(FusionOnTheStairs, TheVolumeFollowsTheRobotDownTheFlight) {
   // at 0.27 m in the walk (here at 0.00: the ground ahead was still not fused), neither was
   // ever segmented, and the robot stepped in place until it fell.
   const ff::FusionOptions options;
-  const ft::World world(ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml"));
-  fm::SimOptions sim =
-      fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
-  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);  // the stereo neck
+  const StairsRig rig;
+  const ft::World& world = rig.world;
+  const fm::SimOptions& sim = rig.sim;
+  const ff::PinholeCamera& camera = rig.camera;
   fm::StereoSimulator stereo(world, sim.stereo, 3);
-  ff::PinholeCamera camera;
-  camera.width = sim.stereo.width, camera.height = sim.stereo.height;
-  camera.fx = sim.stereo.fx_px, camera.fy = sim.stereo.fy_px;
-  camera.cx = sim.stereo.cx_px, camera.cy = sim.stereo.cy_px;
-  camera.baseline_m = sim.stereo.baseline_m;
   ff::StereoFusion fusion(camera, options);
   fm::StereoFrame frame;
   foothold::log::set_sink([](foothold::log::Level, const std::string&) {});
