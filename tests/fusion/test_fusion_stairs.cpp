@@ -86,20 +86,30 @@ void keep_near_the_treads(const std::vector<Eigen::Vector3f>& points_W, std::vec
   }
 }
 
-// The stairs course, the simulator with the stereo-mode neck (55 deg) and its left camera as
-// fusion models it.
-struct StairsRig {
-  ft::World world{ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml")};
+// The stairs course, the simulator with the stereo-mode neck (55 deg), its left camera as
+// fusion models it, and a fusion with the default options.
+fm::SimOptions stereo_mode_sim() {
   fm::SimOptions sim =
       fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
+  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);
+  return sim;
+}
+
+ff::PinholeCamera camera_of(const fm::StereoOptions& stereo) {
   ff::PinholeCamera camera;
-  StairsRig() {
-    sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);
-    camera.width = sim.stereo.width, camera.height = sim.stereo.height;
-    camera.fx = sim.stereo.fx_px, camera.fy = sim.stereo.fy_px;
-    camera.cx = sim.stereo.cx_px, camera.cy = sim.stereo.cy_px;
-    camera.baseline_m = sim.stereo.baseline_m;
-  }
+  camera.width = stereo.width, camera.height = stereo.height;
+  camera.fx = stereo.fx_px, camera.fy = stereo.fy_px;
+  camera.cx = stereo.cx_px, camera.cy = stereo.cy_px;
+  camera.baseline_m = stereo.baseline_m;
+  return camera;
+}
+
+struct StairsRig {
+  const ft::World world{ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/stairs.yaml")};
+  const fm::SimOptions sim = stereo_mode_sim();
+  const ff::PinholeCamera camera = camera_of(sim.stereo);
+  fm::StereoSimulator stereo{world, sim.stereo, 3};
+  ff::StereoFusion fusion{camera, ff::FusionOptions{}};
 };
 
 struct StairsWalk {
@@ -112,13 +122,13 @@ struct StairsWalk {
 // Stances every `step_m` from x0 to x1 on the landing (y 0), `frames_per_stance` frames at each.
 // `true_depth`: fuse the simulator's exact depth instead of its filtered stereo.
 StairsWalk walk_the_landing(double x0, double x1, double step_m, int frames_per_stance, bool true_depth) {
-  const ff::FusionOptions options;
-  const StairsRig rig;
+  StairsRig rig;
   const ft::World& world = rig.world;
   const fm::SimOptions& sim = rig.sim;
   const ff::PinholeCamera& camera = rig.camera;
-  fm::StereoSimulator stereo(world, sim.stereo, 3);
-  ff::StereoFusion fusion(camera, options);
+  const ff::FusionOptions& options = rig.fusion.fusion().options();
+  fm::StereoSimulator& stereo = rig.stereo;
+  ff::StereoFusion& fusion = rig.fusion;
   foothold::stereo_filter::SpeckleFilter speckle_filter;
 
   StairsWalk walk;
@@ -249,13 +259,11 @@ TEST(FusionOnTheStairs, TheVolumeFollowsTheRobotDownTheFlight) {
   // ground to go on. With the volume up to 0.64 m slow to follow vertically its floor stayed
   // at 0.27 m in the walk (here at 0.00: the ground ahead was still not fused), neither was
   // ever segmented, and the robot stepped in place until it fell.
-  const ff::FusionOptions options;
-  const StairsRig rig;
+  StairsRig rig;
   const ft::World& world = rig.world;
   const fm::SimOptions& sim = rig.sim;
-  const ff::PinholeCamera& camera = rig.camera;
-  fm::StereoSimulator stereo(world, sim.stereo, 3);
-  ff::StereoFusion fusion(camera, options);
+  fm::StereoSimulator& stereo = rig.stereo;
+  ff::StereoFusion& fusion = rig.fusion;
   fm::StereoFrame frame;
   foothold::log::set_sink([](foothold::log::Level, const std::string&) {});
   // Stance centres as the walk had them: feet together on a tread, or one foot a tread lower.
