@@ -49,31 +49,43 @@ void tick(ContinuousWalkTask& task, FakeStack& stack, int n = 1) {
   }
 }
 
-// Standing at 0 on flat ground: the first plan (left to 0.25, right to 0.5) committed.
-void commit_first_plan(ContinuousWalkTask& task, FakeStack& stack) {
+// Standing at 0 on flat ground: the walk starts, and flat ground answers its first request
+// for regions, so it asks for its first plan.
+void request_first_plan(ContinuousWalkTask& task, FakeStack& stack) {
   task.start(stack);
   stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
   tick(task, stack);
   stack.regions_by_id[1] = flat_ground();
   tick(task, stack);
   ASSERT_EQ(stack.plan_requests.size(), 1u);
+}
+
+// ... and the first plan (left to 0.25, right to 0.5) committed.
+void commit_first_plan(ContinuousWalkTask& task, FakeStack& stack) {
+  request_first_plan(task, stack);
+  if (::testing::Test::HasFatalFailure()) return;
   EXPECT_TRUE(stack.prepared.empty()) << "nothing to prepare before a plan is committed";
   stack.replies[stack.plan_requests[0].utime] = two_step_plan(0.0, false);
   tick(task, stack);
   ASSERT_EQ(stack.committed.size(), 1u);
 }
 
-// Its first step lifts off: the bridge expects the left foot at 0.25 beside the right at 0.
-Stance left_lifts_off(ContinuousWalkTask& task, FakeStack& stack) {
+// A step of the committed plan lifts off while the bridge expects the left foot at 0.25 beside
+// the right at 0: step 0 with the left foot swinging there, or step 1 with the right foot
+// swinging after the left landed there.
+Stance lifts_off(ContinuousWalkTask& task, FakeStack& stack, bool right_swings, int step) {
   drc::plan_status_t executing{};
   executing.execution_status = drc::plan_status_t::EXECUTING;
   stack.status = executing;
   Stance expected = stance_at(0.0);
   expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, expected, false, false, 0, 3.0};
+  stack.event = StanceEvent{stack.now, expected, false, right_swings, step, 3.0};
   tick(task, stack);
   return expected;
 }
+
+// Its first step lifts off: the left foot swings to 0.25.
+Stance left_lifts_off(ContinuousWalkTask& task, FakeStack& stack) { return lifts_off(task, stack, false, 0); }
 
 TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   FakeStack stack;
@@ -146,12 +158,8 @@ TEST(ContinuousWalking, TheRegionAFootWasPlannedOnGoesWithTheNextRequest) {
   // offered again once the foot stands there.
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});
-  task.start(stack);
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  tick(task, stack);
-  stack.regions_by_id[1] = flat_ground();
-  tick(task, stack);
-  ASSERT_EQ(stack.plan_requests.size(), 1u);
+  request_first_plan(task, stack);
+  if (HasFatalFailure()) return;
   const size_t first_count = stack.plan_requests[0].iris_regions.size();  // the ground and the two soles
   PlanReply reply = two_step_plan(0.0, false);  // left to 0.25, right to 0.5
   reply.plan.iris_regions = stack.plan_requests[0].iris_regions;
@@ -165,13 +173,7 @@ TEST(ContinuousWalking, TheRegionAFootWasPlannedOnGoesWithTheNextRequest) {
   // The left foot has landed at 0.25 and the right one swings to 0.5: the next request
   // carries the region the left foothold was planned on, and nothing for the right foot
   // still on its start sole.
-  drc::plan_status_t executing{};
-  executing.execution_status = drc::plan_status_t::EXECUTING;
-  stack.status = executing;
-  Stance expected = stance_at(0.0);
-  expected.left_W = make_isometry(0.25, 0.13, 0, 0, 0, 0);
-  stack.event = StanceEvent{stack.now, expected, false, true, 1, 3.0};
-  tick(task, stack);
+  lifts_off(task, stack, /*right_swings=*/true, /*step=*/1);
   stack.regions_by_id[2] = flat_ground();
   tick(task, stack);
   ASSERT_EQ(stack.plan_requests.size(), 2u);
