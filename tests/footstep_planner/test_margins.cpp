@@ -206,6 +206,66 @@ TEST(RegionMargins, ATopOnlyPartlyAboveARegionBlocksItWhereItIsAbove) {
   EXPECT_EQ(plan.steps.back().region_id, 1);
 }
 
+TEST(RegionMargins, NoFootGoesUnderTheLeaningSideOfATiltedBlock) {
+  // The lab course's rows 9 and 10 from fused stereo: the 0.28 m tops of row 9 and of the
+  // stacks under row 10 come out as one region, with cinder blocks tilted 15° in pitch on
+  // the stacks. The block at y 0..0.4 rises toward row 9: its top's segmented edge is at
+  // x 4.503 (z 0.514), but its rear face, square to the top, leans back to x 4.459 at
+  // z 0.381, 10 cm above row 9. A toe planned 2 cm behind the segmented edge stood under it
+  // and the swing hit it (two stereo lab walks fell so). The block beside it (y -0.4..0)
+  // falls toward row 9 and has no such overhang.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = 0.03;
+  params.timeout_s = 5.0;
+  const double t = std::tan(15.0 * M_PI / 180.0);
+  Problem problem;
+  problem.regions = {box_top(0, 4.083, 4.63, -0.78, 0.78, 0.28),
+                     sloped(1, 4.503, 4.83, 0.01, 0.39, 0.4657 + t * 4.6831, -t, 0.0),    // rises toward row 9
+                     sloped(2, 4.467, 4.83, -0.39, -0.01, 0.4657 - t * 4.6469, t, 0.0)};  // falls toward it
+  std::vector<std::string> notes;
+  // How far row 9's pieces reach in x along the line at height y.
+  const std::vector<Region> regions = preprocess_regions(problem.regions, params, &notes);
+  auto reach_x = [&](double y) {
+    double best = -1e9;
+    for (const Region& r : regions) {
+      if (r.id != 0) continue;
+      double lo = -1e9, hi = 1e9;
+      for (size_t e = 0; e < r.normals_xy.size(); ++e) {
+        const Eigen::Vector2d& a = r.normals_xy[e];
+        const double rhs = r.offsets[e] - a.y() * y;  // a.x x <= rhs
+        if (a.x() > 1e-12) hi = std::min(hi, rhs / a.x());
+        else if (a.x() < -1e-12) lo = std::max(lo, rhs / a.x());
+        else if (rhs < 0.0) hi = -1e9;
+      }
+      if (lo <= hi) best = std::max(best, hi);
+    }
+    return best;
+  };
+  double x_hi_leaning = -1e9, x_hi_falling = -1e9;
+  for (double y = 0.02; y < 0.38; y += 0.02) x_hi_leaning = std::max(x_hi_leaning, reach_x(y));
+  for (double y = -0.36; y < -0.03; y += 0.02) x_hi_falling = std::max(x_hi_falling, reach_x(y));
+  // Behind the leaning block: the margin plus its lean times its edge's 0.234 m height
+  // above row 9 (the bound: the block does not reach all the way down).
+  EXPECT_NEAR(x_hi_leaning, 4.503 - 0.02 - t * (0.514 - 0.28), 2e-3);
+  // Behind the falling one the margin alone would do; the largest convex piece behind
+  // both blocks takes the leaning block's cut across, leaving row 9 30.7 cm for the sole.
+  EXPECT_LE(x_hi_falling, 4.467 - 0.02 + 1e-6);
+  EXPECT_GE(x_hi_falling, x_hi_leaning - 1e-6);
+
+  // Stepping from row 9 onto the tilted tops, no foot on row 9 reaches under either block.
+  const Plan plan = plan_from(problem, params, {4.25, 0.15, 0.28}, {4.25, -0.11, 0.28}, {4.66, 0.02, 0.47}, 6);
+  ASSERT_FALSE(plan.steps.empty());
+  for (const PlannedStep& s : plan.steps) {
+    if (s.region_id != 0) continue;
+    const double c = std::cos(s.rpy_rad.z()), sn = std::sin(s.rpy_rad.z());
+    for (double kx : {-0.125, 0.125})
+      for (double ky : {-0.075, 0.075})
+        EXPECT_LT(s.p_W.x() + c * kx - sn * ky, 4.459) << foot_name(s.foot) << " foot reaches under a tilted block";
+  }
+  EXPECT_NE(plan.steps.back().region_id, 0);
+}
+
 TEST(RegionMargins, ATreadReachingIntoTheGrownLandingAboveStaysOnePiece) {
   // From a live stairs walk: the landing (z 0.86) comes out as convex pieces around the
   // hole the feet leave in the sweep; one ends 3 mm short of the tread below (z 0.70) with

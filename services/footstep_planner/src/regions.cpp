@@ -178,18 +178,20 @@ double area(const std::vector<Eigen::Vector2d>& poly) {
 }
 
 // Half-planes a·p <= b whose intersection is the convex polygon q grown by margin_m: each
-// edge moved out by the margin, and where two edges meet at an acute corner (a box side
-// seen from above is a sliver with corners of a degree or less) a bevel through the
-// corner's bisector, margin_m beyond it. Without the bevels the moved edges of a sliver
-// meet metres beyond its ends and cut a band along its line out of every region there
-// (eod_cinders: a cinder wall's sliver cut the top layer's far edge off). Every point
-// outside the grown set is still at least margin_m from q (the bisector lies in the
-// corner's normal cone, so no point of q is beyond the corner along it).
+// edge moved out by the margin (edge i by extra_m[i] more, where given), and where two
+// edges meet at an acute corner (a box side seen from above is a sliver with corners of a
+// degree or less) a bevel through the corner's bisector, margin_m (and the larger extra of
+// the two edges) beyond it. Without the bevels the moved edges of a sliver meet metres
+// beyond its ends and cut a band along its line out of every region there (eod_cinders: a
+// cinder wall's sliver cut the top layer's far edge off). Every point outside the grown
+// set is still at least margin_m from q (the bisector lies in the corner's normal cone, so
+// no point of q is beyond the corner along it).
 std::vector<Eigen::Vector2d> grown_halfplanes(const std::vector<Eigen::Vector2d>& q, double margin_m,
-                                              std::vector<double>* offsets) {
+                                              const std::vector<double>& extra_m, std::vector<double>* offsets) {
   std::vector<Eigen::Vector2d> normals = edge_normals(q, offsets);
-  for (double& o : *offsets) o += margin_m;
   const size_t n = q.size();
+  auto extra = [&](size_t i) { return i < extra_m.size() ? extra_m[i] : 0.0; };
+  for (size_t i = 0; i < n; ++i) (*offsets)[i] += margin_m + extra(i);
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d& a = normals[(i + n - 1) % n];
     const Eigen::Vector2d& b = normals[i];
@@ -197,20 +199,48 @@ std::vector<Eigen::Vector2d> grown_halfplanes(const std::vector<Eigen::Vector2d>
     if (a.dot(b) >= -0.5) continue;
     const Eigen::Vector2d bisector = (a + b).norm() > 1e-12 ? Eigen::Vector2d((a + b).normalized()) : Eigen::Vector2d(-a.y(), a.x());
     normals.push_back(bisector);
-    offsets->push_back(bisector.dot(q[i]) + margin_m);
+    offsets->push_back(bisector.dot(q[i]) + margin_m + std::max(extra((i + n - 1) % n), extra(i)));
   }
   return normals;
 }
 
-// Convex pieces of P \ (Q grown by margin_m): each lies outside one of Q's edges (moved out
+// How far the solid under a tilted top reaches beyond each edge of `raised` (part of
+// top's polygon) over `base`, in xy. A block resting tilted has side faces square to its
+// top, so on the side its top rises toward, the side face leans out as it goes down: the
+// lab course's cinder blocks tilted 15° overhang the row behind by 3.6 cm at 10 cm above
+// its top, beyond anything the segmented top face shows. Going down a side face square to
+// a top whose height rises along g (z = g·p + c) moves a·g outward per metre of drop for an
+// edge with outward normal a; the drop is at most the edge's height above the base (the
+// block need not reach down that far, so this is the bound, not the exact overhang).
+std::vector<double> overhangs(const Surface& top, const Surface& base, const std::vector<Eigen::Vector2d>& raised) {
+  std::vector<double> out(raised.size(), 0.0);
+  // A face too steep to walk on is a block's side seen from above: its xy already is the
+  // footprint.
+  if (!top.walkable) return out;
+  const Eigen::Vector2d g(-top.plane_W[0] / top.plane_W[2], -top.plane_W[1] / top.plane_W[2]);
+  std::vector<double> offsets;
+  const std::vector<Eigen::Vector2d> normals = edge_normals(raised, &offsets);
+  for (size_t i = 0; i < raised.size(); ++i) {
+    const double lean = normals[i].dot(g);
+    if (lean <= 0.0) continue;
+    const Eigen::Vector2d& p = raised[i];
+    const Eigen::Vector2d& q = raised[(i + 1) % raised.size()];
+    const double drop = std::max({0.0, top.height(p) - base.height(p), top.height(q) - base.height(q)});
+    out[i] = lean * drop;
+  }
+  return out;
+}
+
+// Convex pieces of P \ (Q grown by margin_m, edge i by extra_m[i] more): each lies outside one of Q's edges (moved out
 // by the margin) and inside the edges taken before it. The edge whose outside keeps the
 // most of what is left goes first, so the pieces are as large as they can be: a stair tread
 // reaching a centimetre into the grown hull of the landing above stays one piece (taken in
 // polygon order, the landing's slanted edges cut it into slivers no foot fits on).
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
-                                                   const std::vector<Eigen::Vector2d>& q, double margin_m) {
+                                                   const std::vector<Eigen::Vector2d>& q, double margin_m,
+                                                   const std::vector<double>& extra_m) {
   std::vector<double> off;
-  const std::vector<Eigen::Vector2d> nq = grown_halfplanes(q, margin_m, &off);
+  const std::vector<Eigen::Vector2d> nq = grown_halfplanes(q, margin_m, extra_m, &off);
   std::vector<std::vector<Eigen::Vector2d>> pieces;
   std::vector<Eigen::Vector2d> rest = p;
   std::vector<bool> used(nq.size(), false);
@@ -390,17 +420,18 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
         if (raised.size() < 3 || under.size() < 3 || area(under) < 1e-4) raised.clear();
       }
       if (raised.size() < 3) continue;
+      const std::vector<double> overhang = overhangs(top, base, raised);
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
         std::vector<double> off;
-        const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, &off);
+        const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, overhang, &off);
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
           for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
         }
         if (disjoint) next.push_back(piece);
-        else for (auto& sub : subtract(piece, raised, params.obstacle_margin_m)) next.push_back(std::move(sub));
+        else for (auto& sub : subtract(piece, raised, params.obstacle_margin_m, overhang)) next.push_back(std::move(sub));
       }
       pieces = std::move(next);
     }
