@@ -15,11 +15,14 @@ planning:                      # how regions become a footstep-plan request
   step_height_m: 0.10
   max_step_distance_m: 0.60    # commit check between consecutive foot centres
   max_step_dz_m: 0.26
+  recovery_min_step_width_m: 0.16  # (soles 1 cm apart side by side) standing after walking.recovery_after_failures failed re-plans: step widths
+  recovery_max_step_width_m: 0.48  # within these (atlas-sim's reach: 0.10-0.50 m; nominal 0.18-0.38)
 
 walking:
   commit_margin_s: 0.05        # commit at least this long before the swing foot lands
   standing_deadline_s: 10.0    # re-plan budget while standing (the first LIDAR sweep takes ~6 s)
   standing_retry_s: 0.5        # standing short of the goal with nothing in flight: re-plan after
+  recovery_after_failures: 4   # standing: after this many failed re-plans in a row, plan with the recovery widths (0: never)
   standstill_cloud: lidar      # with --cloud stereo, plans from a standstill use the LIDAR sweep (the camera cannot see the ground at the feet); "same" for stereo throughout
   timeout_s: 900.0
   max_replans_without_progress: 80  # re-plans without the stance coming progress_m closer to the goal: the walk fails (0: never); lab walks shuffle up to 29

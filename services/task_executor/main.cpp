@@ -53,12 +53,15 @@ te::SequenceDefaults load_defaults(const foothold::Config& config) {
   p.carrot_distance_m = config.get<double>("planning.carrot_distance_m", p.carrot_distance_m);
   p.max_num_steps = config.get<int>("planning.max_num_steps", p.max_num_steps);
   p.step_height_m = config.get<double>("planning.step_height_m", p.step_height_m);
+  p.recovery_min_step_width_m = config.get<double>("planning.recovery_min_step_width_m", p.recovery_min_step_width_m);
+  p.recovery_max_step_width_m = config.get<double>("planning.recovery_max_step_width_m", p.recovery_max_step_width_m);
   p.max_step_distance_m = config.get<double>("planning.max_step_distance_m", p.max_step_distance_m);
   p.max_step_dz_m = config.get<double>("planning.max_step_dz_m", p.max_step_dz_m);
   auto& w = d.walking;
   w.commit_margin_s = config.get<double>("walking.commit_margin_s", w.commit_margin_s);
   w.standing_deadline_s = config.get<double>("walking.standing_deadline_s", w.standing_deadline_s);
   w.standing_retry_s = config.get<double>("walking.standing_retry_s", w.standing_retry_s);
+  w.recovery_after_failures = config.get<int>("walking.recovery_after_failures", w.recovery_after_failures);
   w.timeout_s = config.get<double>("walking.timeout_s", w.timeout_s);
   w.max_replans_without_progress =
       config.get<int>("walking.max_replans_without_progress", w.max_replans_without_progress);

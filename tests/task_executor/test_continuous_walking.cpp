@@ -299,6 +299,40 @@ TEST(ContinuousWalking, SteppingInPlaceEndsTheWalkWhenItMakesNoProgress) {
   }
 }
 
+// Standing where no plan fits the nominal step widths (one foot 0.34 m ahead beside a
+// crack on the lab course): after recovery_after_failures failed re-plans in a row the
+// requests ask for more of the legs' reach; a committed plan brings the nominal widths back.
+TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
+  FakeStack stack;
+  WalkingOptions walking;
+  walking.recovery_after_failures = 3;
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, walking);
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+  PlanReply no_plan{};
+  no_plan.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
+  no_plan.status.message = "no plan reaches any region within the step limits";
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    SCOPED_TRACE(attempt);
+    tick(task, stack, attempt == 0 ? 1 : 60);  // standing: a retry every 0.5 s
+    stack.regions_by_id[stack.segmentation_requests] = flat_ground();
+    tick(task, stack);
+    ASSERT_EQ(stack.plan_requests.size(), static_cast<size_t>(attempt + 1));
+    const auto& params = stack.plan_requests.back().params;
+    const bool recovering = attempt >= 3;
+    EXPECT_NEAR(params.min_step_width, recovering ? 0.16 : 0.18, 1e-6);
+    EXPECT_NEAR(params.max_step_width, recovering ? 0.48 : 0.38, 1e-6);
+    stack.replies[stack.plan_requests.back().utime] = attempt < 5 ? no_plan : two_step_plan(0.0, false);
+    tick(task, stack);
+  }
+  ASSERT_EQ(stack.committed.size(), 1u);
+  left_lifts_off(task, stack);
+  stack.regions_by_id[stack.segmentation_requests] = flat_ground();
+  tick(task, stack);
+  ASSERT_EQ(stack.plan_requests.size(), 7u);
+  EXPECT_NEAR(stack.plan_requests.back().params.max_step_width, 0.38, 1e-6) << "walking again: nominal widths";
+}
+
 TEST(ContinuousWalking, AFallEndsTheWalkWithItsReason) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, WalkingOptions{});

@@ -163,7 +163,18 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
   for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
   plan_request_utime_ = stack.now_utime();
-  stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), planning_,
+  PlanningOptions options = planning_;
+  if (event_.standing && walking_.recovery_after_failures > 0 &&
+      consecutive_failures_ >= walking_.recovery_after_failures) {
+    options.min_step_width_m = std::min(options.min_step_width_m, options.recovery_min_step_width_m);
+    options.max_step_width_m = std::max(options.max_step_width_m, options.recovery_max_step_width_m);
+    if (consecutive_failures_ == walking_.recovery_after_failures) {
+      stack.say("standing after " + std::to_string(consecutive_failures_) +
+                " failed re-plans: planning with step widths " + std::to_string(options.min_step_width_m) + " to " +
+                std::to_string(options.max_step_width_m) + " m");
+    }
+  }
+  stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), options,
                                        plan_request_utime_));
   phase_ = Phase::kWaitPlan;
 }

@@ -22,6 +22,9 @@ struct WalkingOptions {
   double standing_retry_s = 0.5;    // standing, not at the goal, nothing in flight: re-plan after
   double timeout_s = 900.0;         // give up on the walk
   int max_consecutive_failures = 20;  // while standing: then the task fails (the queue pauses)
+  // While standing, after this many failed re-plans in a row the requests use the recovery
+  // step widths (PlanningOptions); 0: never.
+  int recovery_after_failures = 4;
   // Stepping in place is what every walk that fails does first (a way on it cannot see, feet
   // creeping off a tread): after this many re-plans without the stance getting progress_m
   // closer to the goal the task fails with a clear reason instead. 0: never. A walk that
