@@ -12,6 +12,10 @@ segmentation:
     # come out as 1-7 pieces.
     alpha_m: 0.10
     notch_depth_m: 0.10        # tau: notches up to 10 cm (a foot is 15 cm wide) are kept
+    # ... so coplanar blocks with a 4-5 cm crack between them (the lab course) come out as one
+    # region whose pieces bridge the crack: cut them where the sweep sees into it.
+    cracks:
+      enabled: true
 service:
   source: both                 # keep both clouds; each request says which one to segment
   segment_every_cloud: false   # the task executor asks when it needs regions

@@ -7,7 +7,9 @@
 // D/goal.json, D/request.txt (what the request asked, the command to re-plan it) and, when
 // the log holds the service's answer, D/response.txt. --at picks the last request at or
 // before S seconds after the log's first event; --index the N-th request (0 = first);
-// without either, the last request.
+// without either, the last request. The newest LIDAR_SWEEP_CLOUD and STEREO_FUSED_CLOUD
+// before the request go to D/lidar_sweep.pcd and D/stereo_fused.pcd (world frame), the
+// clouds its regions can have come from, for terrain-segmentation's one-shot.
 #include <drc/footstep_plan_request_t.hpp>
 #include <drc/footstep_plan_t.hpp>
 
@@ -23,6 +25,7 @@
 #include "foothold/common/args.hpp"
 #include "foothold/common/config.hpp"
 #include "foothold/common/eventlog.hpp"
+#include "foothold/common/pointcloud.hpp"
 #include "foothold/common/validate.hpp"
 #include "foothold/footstep_planner/lcm_convert.hpp"
 #include "foothold/footstep_planner/params_config.hpp"
@@ -35,7 +38,8 @@ const char* kUsage =
     "usage: plan-request-extract --log run.lcmlog [--at S | --index N] --output-dir D\n"
     "                            [--config footstep_planner.yaml]\n"
     "  Writes D/regions.json, start.json, goal.json (footstep-planner's one-shot files) and\n"
-    "  D/request.txt for one FOOTSTEP_PLAN_REQUEST; D/response.txt with the service's answer.\n";
+    "  D/request.txt for one FOOTSTEP_PLAN_REQUEST; D/response.txt with the service's answer;\n"
+    "  D/lidar_sweep.pcd, D/stereo_fused.pcd: the newest clouds before it.\n";
 
 std::string xyz(const Eigen::Vector3d& p) {
   std::ostringstream out;
@@ -78,15 +82,23 @@ int main(int argc, char** argv) {
     std::optional<int64_t> first;
     std::optional<foothold::LogEvent> chosen;
     std::optional<drc::footstep_plan_t> response;
+    // The newest clouds so far, and those the chosen request had.
+    std::optional<foothold::LogEvent> lidar, stereo, chosen_lidar, chosen_stereo;
     int64_t chosen_utime = 0;
     long chosen_index = -1;
     long seen = 0;
     while (reader.next(&event)) {
       if (!first) first = event.timestamp;
-      if (event.channel == "FOOTSTEP_PLAN_REQUEST") {
+      if (event.channel == "LIDAR_SWEEP_CLOUD") {
+        lidar = event;
+      } else if (event.channel == "STEREO_FUSED_CLOUD") {
+        stereo = event;
+      } else if (event.channel == "FOOTSTEP_PLAN_REQUEST") {
         const long this_index = seen++;
         if (index >= 0 ? this_index != index : seconds(event.timestamp, *first) > at_s) continue;
         chosen = event;
+        chosen_lidar = lidar;
+        chosen_stereo = stereo;
         chosen_index = this_index;
         chosen_utime = event.decode<drc::footstep_plan_request_t>().utime;
         response.reset();
@@ -130,6 +142,14 @@ int main(int argc, char** argv) {
     goal << std::setprecision(9) << "{\"position\":" << xyz(problem.goal.p_W) << ",\"yaw\":" << problem.goal.yaw_rad
          << "}\n";
     write_file(dir / "goal.json", goal.str());
+    std::ostringstream clouds;
+    for (const auto& [cloud_event, name] : {std::pair{&chosen_lidar, "lidar_sweep.pcd"}, std::pair{&chosen_stereo, "stereo_fused.pcd"}}) {
+      if (!*cloud_event) continue;
+      const foothold::PointCloud cloud = foothold::from_lcm((*cloud_event)->decode<bot_core::pointcloud_t>());
+      foothold::write_pcd((dir / name).string(), cloud);
+      clouds << "  " << (dir / name).string() << ": " << (*cloud_event)->channel << " of "
+             << seconds((*cloud_event)->timestamp, *first) << " s, " << cloud.points.size() << " points\n";
+    }
 
     std::ostringstream summary;
     summary << std::setprecision(6) << "FOOTSTEP_PLAN_REQUEST " << chosen_index << " of " << *log_path << " at "
@@ -139,7 +159,9 @@ int main(int argc, char** argv) {
             << "\nre-plan it (with --config config/footstep_planner.yaml: the service's margins and deadline):\n"
             << "  footstep-planner --regions " << (dir / "regions.json").string() << " --start "
             << (dir / "start.json").string() << " --goal " << (dir / "goal.json").string() << " --max-steps "
-            << params.max_steps << " --output plan.json --render plan.png\n";
+            << params.max_steps << " --output plan.json --render plan.png\n"
+            << (clouds.str().empty() ? "" : "the newest clouds before it (segment one with terrain-segmentation --input):\n")
+            << clouds.str();
     write_file(dir / "request.txt", summary.str());
     if (response) {
       std::ostringstream answer;

@@ -9,6 +9,7 @@ add_library(foothold_terrain_segmentation
   src/robust_normal_estimator.cpp
   src/region_grower.cpp
   src/polygon_fitting.cpp
+  src/crack_split.cpp
   src/terrain_segmenter.cpp
   src/regions_json.cpp
   src/render.cpp)

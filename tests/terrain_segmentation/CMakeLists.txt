@@ -39,3 +39,9 @@ foothold_add_gtest(test_region_grower
   SOURCES test_region_grower.cpp
   LIBS foothold_terrain_segmentation
   TIMEOUT 60)
+
+# Convex pieces cut where the cloud shows a crack below them (the lab course's cracks).
+foothold_add_gtest(test_crack_split
+  SOURCES test_crack_split.cpp
+  LIBS foothold_terrain_segmentation
+  TIMEOUT 60)

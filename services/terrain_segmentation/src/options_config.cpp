@@ -104,6 +104,12 @@ SegmentationOptions options_from_config(const Config& config) {
   r.non_negative(s + "polygons.simplify_m", &o.polygons.simplify_m);
   r.positive(s + "polygons.notch_depth_m", &o.polygons.notch_depth_m);
   r.non_negative(s + "polygons.min_piece_area_m2", &o.polygons.min_piece_area_m2);
+  r.flag(s + "polygons.cracks.enabled", &o.polygons.cracks.enabled);
+  r.count(s + "polygons.cracks.min_points", &o.polygons.cracks.min_points);
+  r.positive(s + "polygons.cracks.min_depth_m", &o.polygons.cracks.min_depth_m);
+  r.positive(s + "polygons.cracks.line_tolerance_m", &o.polygons.cracks.line_tolerance_m);
+  r.positive(s + "polygons.cracks.max_width_m", &o.polygons.cracks.max_width_m);
+  r.non_negative(s + "polygons.cracks.margin_m", &o.polygons.cracks.margin_m);
   return o;
 }
 

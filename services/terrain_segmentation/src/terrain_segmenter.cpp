@@ -7,6 +7,7 @@
 #include "foothold/terrain_segmentation/ground.hpp"
 #include "foothold/terrain_segmentation/neighborhoods.hpp"
 #include "foothold/terrain_segmentation/parallel.hpp"
+#include "foothold/terrain_segmentation/crack_split.hpp"
 #include "foothold/terrain_segmentation/polygon_fitting.hpp"
 #include "foothold/terrain_segmentation/region_grower.hpp"
 #include "foothold/terrain_segmentation/robust_normal_estimator.hpp"
@@ -248,14 +249,17 @@ SegmentationResult segment_terrain(const std::vector<Eigen::Vector3f>& points_C,
     ground_region.id = static_cast<int>(result.regions.size());
     result.regions.push_back(std::move(ground_region));
   }
-  const Eigen::Matrix3f R_CA = result.R_AC.transpose();
-  for (PlanarRegion& region : result.regions) rotate_region(R_CA, &region);
-  result.timing_ms.polygons = clock.lap_ms();
-
   result.points_A = std::move(working);
   result.labels = std::move(labels);
   result.points_A.insert(result.points_A.end(), ground_points.begin(), ground_points.end());
   result.labels.resize(result.points_A.size(), kLabelGround);
+  if (const int cuts = split_pieces_at_cracks(result.points_A, options.polygons.cracks,
+                                              options.polygons.min_piece_area_m2, &result.regions)) {
+    result.notes.push_back(std::to_string(cuts) + " convex piece(s) cut at cracks seen below them");
+  }
+  const Eigen::Matrix3f R_CA = result.R_AC.transpose();
+  for (PlanarRegion& region : result.regions) rotate_region(R_CA, &region);
+  result.timing_ms.polygons = clock.lap_ms();
   result.timing_ms.total = result.timing_ms.voxel + result.timing_ms.ground + result.timing_ms.normals +
                            result.timing_ms.filter + result.timing_ms.grow + result.timing_ms.polygons;
   return result;

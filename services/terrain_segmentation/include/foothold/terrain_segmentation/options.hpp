@@ -3,6 +3,7 @@
 // were chosen on the real terrain_med.pcd and the simulator's sweeps and are documented here.
 #pragma once
 
+#include "foothold/terrain_segmentation/crack_split.hpp"
 #include <cstddef>
 
 namespace foothold::terrain_segmentation {
@@ -135,6 +136,7 @@ struct SegmentationOptions {
     double simplify_m = 0.01;        // outline simplification tolerance
     double notch_depth_m = 0.06;     // tau (thesis 4.1.1): deeper notches split the region
     double min_piece_area_m2 = 0.005;  // convex pieces smaller than this are dropped
+    CrackOptions cracks;             // pieces cut where the cloud shows a crack below them
   } polygons;
 };
 
