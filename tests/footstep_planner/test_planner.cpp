@@ -412,3 +412,30 @@ TEST(Planner, TiltedBlocksAndStonesAreProvenWithinANodeBudget) {
   expect_proven_within(scenes::tilted_blocks(10 * M_PI / 180), 3000, "tilted blocks");
   expect_proven_within(scenes::stepping_stones(4, 3, 0.3, 0.2, 0.34, 0.28, 0.05), 700, "4 x 3 stones");
 }
+
+TEST(Planner, StairsAndBlocksAreProvenWithinAnIterationBudget) {
+  // Per-node speed: a child's QP starts from its parent's steps and multipliers, an inner
+  // node's QP stops once its bound is proven within 1e-5 and takes fewer reach rows, and
+  // the dual bound is taken at the full Newton step. Interior-point iterations over the
+  // whole search, before: stairs up / down 28 400 / 28 700 (9.4 / 9.1 per node QP), tilted
+  // blocks 23 100 (10.3); now about 16 900 / 17 500 / 14 100 (5.4-5.9 per node QP), with
+  // 3-6 % more nodes (inner nodes are looser relaxations).
+  struct Case {
+    const char* what;
+    Problem problem;
+    long node_budget, iteration_budget;
+  };
+  const Case cases[] = {{"stairs up", scenes::stairs(4, 0.15, false), 3600, 21000},
+                        {"stairs down", scenes::stairs(4, 0.15, true), 3600, 21000},
+                        {"tilted blocks", scenes::tilted_blocks(10 * M_PI / 180), 3000, 18000}};
+  for (const Case& c : cases) {
+    PlannerParams params = test_params();
+    params.timeout_s = 30.0;
+    const Plan plan = plan_footsteps(c.problem, params);
+    expect_reaches_goal(c.problem, params, plan);
+    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << c.what << ": " << plan.message;
+    EXPECT_LE(plan.nodes, c.node_budget) << c.what;
+    EXPECT_LE(plan.qp_iterations, c.iteration_budget) << c.what;
+    EXPECT_LE(plan.qp_iterations, 7 * plan.nodes) << c.what;
+  }
+}

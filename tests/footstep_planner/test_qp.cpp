@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 using namespace foothold::footstep_planner;
 
@@ -74,4 +76,81 @@ TEST(BandedQp, StopsAtTheCutoffWithAValidBound) {
   EXPECT_EQ(qp.solve(3.0), QpResult::kCutoff);
   EXPECT_GE(qp.lower_bound(), 3.0);
   EXPECT_LE(qp.lower_bound(), 5.0 + 1e-9);
+}
+
+namespace {
+
+// The chain of ChainMatchesTheClosedForm with every x_i <= 4 (tags 0..9) and, for the
+// child, one more row x_k <= limit (tag 100), as a branch-and-bound child adds its step's rows.
+void chain(BandedQp& qp, int k, double limit) {
+  const int n = 10;
+  qp.reset(n, 1);
+  qp.add_square(form({{0, 1.0}}, 0.0), 1.0);
+  qp.add_square(form({{n - 1, 1.0}}, -10.0), 1.0);
+  for (int i = 1; i < n; ++i) qp.add_square(form({{i, 1.0}, {i - 1, -1.0}}, 0.0), 1.0);
+  for (int i = 0; i < n; ++i) qp.add_constraint(form({{i, 1.0}}, -4.0), i);
+  if (k >= 0) qp.add_constraint(form({{k, 1.0}}, -limit), 100);
+}
+
+}  // namespace
+
+TEST(BandedQp, WarmStartFromTheParentReachesTheChildsOptimumSooner) {
+  const double inf = std::numeric_limits<double>::infinity();
+  BandedQp parent;
+  chain(parent, -1, 0.0);
+  ASSERT_EQ(parent.solve(inf), QpResult::kOptimal);
+  QpIterate iterate;
+  parent.save_iterate(&iterate);
+  ASSERT_EQ(iterate.tags.size(), 10u);
+  const std::vector<double> start = parent.solution();
+
+  BandedQp cold, warm;
+  chain(cold, 6, 2.0);
+  ASSERT_EQ(cold.solve(inf), QpResult::kOptimal);
+  chain(warm, 6, 2.0);
+  warm.warm_start(start, &iterate);
+  ASSERT_EQ(warm.solve(inf), QpResult::kOptimal);
+  EXPECT_NEAR(warm.objective(), cold.objective(), 1e-7);
+  for (int i = 0; i < 10; ++i) EXPECT_NEAR(warm.solution()[i], cold.solution()[i], 1e-5) << i;
+  EXPECT_NEAR(warm.solution()[6], 2.0, 1e-6);
+  EXPECT_LT(warm.iterations(), cold.iterations());
+  // The parent's point violates the child's new row; the start need not be feasible.
+  EXPECT_GT(start[6], 2.0);
+}
+
+TEST(BandedQp, WarmStartKeepsInfeasibilityAndCutoffSound) {
+  const double inf = std::numeric_limits<double>::infinity();
+  BandedQp parent;
+  chain(parent, -1, 0.0);
+  ASSERT_EQ(parent.solve(inf), QpResult::kOptimal);
+  QpIterate iterate;
+  parent.save_iterate(&iterate);
+  // x_3 <= -1 with x_3 >= 0 added: infeasible whatever the start.
+  BandedQp child;
+  chain(child, 3, -1.0);
+  child.add_constraint(form({{3, -1.0}}, 0.0), 101);
+  child.warm_start(parent.solution(), &iterate);
+  EXPECT_EQ(child.solve(inf), QpResult::kInfeasible);
+  // A cutoff below the child's optimum is proven, and the bound never exceeds the optimum.
+  BandedQp exact;
+  chain(exact, 6, 2.0);
+  ASSERT_EQ(exact.solve(inf), QpResult::kOptimal);
+  BandedQp cut;
+  chain(cut, 6, 2.0);
+  cut.warm_start(parent.solution(), &iterate);
+  EXPECT_EQ(cut.solve(exact.objective() - 0.5), QpResult::kCutoff);
+  EXPECT_GE(cut.lower_bound(), exact.objective() - 0.5);
+  EXPECT_LE(cut.lower_bound(), exact.objective() + 1e-9);
+}
+
+TEST(BandedQp, StopGapGivesAProvenBoundWithinTheGapInFewerIterations) {
+  const double inf = std::numeric_limits<double>::infinity();
+  BandedQp full, early;
+  chain(full, 6, 2.0);
+  ASSERT_EQ(full.solve(inf), QpResult::kOptimal);
+  chain(early, 6, 2.0);
+  ASSERT_EQ(early.solve(inf, 1e-3), QpResult::kOptimal);
+  EXPECT_LE(early.lower_bound(), full.objective() + 1e-9);
+  EXPECT_GE(early.lower_bound(), full.objective() - 1e-3 * std::abs(full.objective()));
+  EXPECT_LT(early.iterations(), full.iterations());
 }

@@ -21,12 +21,6 @@ void LinearForm::add(int i, double c) {
   ++size;
 }
 
-double LinearForm::eval(const double* v) const {
-  double sum = constant;
-  for (int k = 0; k < size; ++k) sum += coef[k] * v[idx[k]];
-  return sum;
-}
-
 void BandedQp::reset(int n, int bandwidth) {
   n_ = n;
   bw_ = std::min(bandwidth, std::max(n - 1, 0));
@@ -34,7 +28,23 @@ void BandedQp::reset(int n, int bandwidth) {
   q_.assign(n, 0.0);
   constant_ = 0.0;
   rows_.clear();
+  tags_.clear();
   h_factored_ = false;
+  warm_ = false;
+  warm_from_ = nullptr;
+}
+
+void BandedQp::warm_start(const std::vector<double>& v0, const QpIterate* from) {
+  if (static_cast<int>(v0.size()) != n_) throw std::logic_error("BandedQp: warm start of the wrong size");
+  v_start_ = v0;
+  warm_ = true;
+  warm_from_ = from;
+}
+
+void BandedQp::save_iterate(QpIterate* out) const {
+  out->tags = tags_;
+  out->s = s_;
+  out->lam = lam_;
 }
 
 void BandedQp::add_square(const LinearForm& f, double weight) {
@@ -54,8 +64,9 @@ void BandedQp::add_linear(int i, double coef) { q_[i] += coef; }
 
 void BandedQp::add_diagonal(int i, double value) { band(h_, i, i) += value; }
 
-void BandedQp::add_constraint(const LinearForm& form) {
+void BandedQp::add_constraint(const LinearForm& form, int tag) {
   rows_.push_back(form);
+  tags_.push_back(tag);
   // Ascending indices let the Newton matrix be accumulated without index tests.
   LinearForm& f = rows_.back();
   for (int a = 1; a < f.size; ++a)
@@ -67,36 +78,40 @@ void BandedQp::add_constraint(const LinearForm& form) {
 }
 
 bool BandedQp::factor(std::vector<double>& m) {
+  // Row pointers into the band (row[k] = L(i, k)): the same arithmetic in the same order as
+  // band(), without its index computation in the inner loops.
+  double* base = m.data() + bw_;  // base + i * bw_ is row i
   for (int j = 0; j < n_; ++j) {
-    const int k0 = std::max(0, j - bw_);
-    double d = band(m, j, j);
-    for (int k = k0; k < j; ++k) d -= band(m, j, k) * band(m, j, k);
+    double* rj = base + j * bw_;
+    double d = rj[j];
+    for (int k = std::max(0, j - bw_); k < j; ++k) d -= rj[k] * rj[k];
     if (!(d > 0.0)) return false;
     d = std::sqrt(d);
-    band(m, j, j) = d;
+    rj[j] = d;
     const int i1 = std::min(n_ - 1, j + bw_);
     for (int i = j + 1; i <= i1; ++i) {
-      double sum = band(m, i, j);
-      const int kk = std::max(0, i - bw_);
-      for (int k = kk; k < j; ++k) sum -= band(m, i, k) * band(m, j, k);
-      band(m, i, j) = sum / d;
+      double* ri = base + i * bw_;
+      double sum = ri[j];
+      for (int k = std::max(0, i - bw_); k < j; ++k) sum -= ri[k] * rj[k];
+      ri[j] = sum / d;
     }
   }
   return true;
 }
 
 void BandedQp::back_solve(const std::vector<double>& l, double* x) {
-  auto at = [&](int i, int k) { return l[i * (bw_ + 1) + (k - i + bw_)]; };
+  const double* base = l.data() + bw_;  // base + i * bw_ is row i: row[k] = L(i, k)
   for (int i = 0; i < n_; ++i) {
+    const double* row = base + i * bw_;
     double sum = x[i];
-    for (int k = std::max(0, i - bw_); k < i; ++k) sum -= at(i, k) * x[k];
-    x[i] = sum / at(i, i);
+    for (int k = std::max(0, i - bw_); k < i; ++k) sum -= row[k] * x[k];
+    x[i] = sum / row[i];
   }
   // Lᵀ by rows of L (contiguous in the band storage) rather than by its strided columns.
   for (int i = n_ - 1; i >= 0; --i) {
-    x[i] /= at(i, i);
+    const double* row = base + i * bw_;
+    x[i] /= row[i];
     const double xi = x[i];
-    const double* row = l.data() + i * (bw_ + 1) + bw_ - i;  // row[k] = L(i, k)
     for (int k = std::max(0, i - bw_); k < i; ++k) x[k] -= row[k] * xi;
   }
 }
@@ -129,7 +144,7 @@ double BandedQp::dual_value(const std::vector<double>& lambda) {
   return std::max(at_lambda, base + beta * beta / (2.0 * a));
 }
 
-QpResult BandedQp::solve(double cutoff) {
+QpResult BandedQp::solve(double cutoff, double stop_gap) {
   const int m = static_cast<int>(rows_.size());
   const double inf = std::numeric_limits<double>::infinity();
   iterations_ = 0;
@@ -146,12 +161,30 @@ QpResult BandedQp::solve(double cutoff) {
   back_solve(h_chol_, v_.data());
   q_hinv_q_ = 0.0;
   for (int i = 0; i < n_; ++i) q_hinv_q_ -= q_[i] * v_[i];
+  if (warm_) v_ = v_start_;
+  const QpIterate* from = warm_ ? warm_from_ : nullptr;
+  warm_ = false;
+  warm_from_ = nullptr;
   s_.assign(m, 0.0);
   lam_.assign(m, 1.0);
   double b_norm = 1.0;
+  // A row the warm start knows keeps its slack and multiplier, floored: a parent's final
+  // iterate sits on the boundary (s·λ near 0), and from there the child's first steps are
+  // tiny. Measured on the stairs, iterations per node QP: floors 0.3 / 0.1 (slack /
+  // multiplier) 6.1, 0.1 / 0.1 6.3, the parent's point with cold slacks and multipliers
+  // 6.5, a cold start 6.8; floors of 1e-3 stalled (13 per node).
+  size_t p = 0;
   for (int r = 0; r < m; ++r) {
     const double slack = -rows_[r].eval(v_.data());
     s_[r] = std::max(slack, 0.0) + 0.1;
+    if (from && tags_[r] >= 0) {
+      while (p < from->tags.size() && from->tags[p] < tags_[r]) ++p;
+      if (p < from->tags.size() && from->tags[p] == tags_[r]) {
+        s_[r] = std::max(from->s[p], 0.3);
+        lam_[r] = std::max(from->lam[p], 0.1);
+        ++p;
+      }
+    }
     b_norm = std::max(b_norm, std::abs(rows_[r].constant));
   }
   double q_norm = 1.0;
@@ -177,23 +210,17 @@ QpResult BandedQp::solve(double cutoff) {
   const double huge = std::isfinite(cutoff) ? cutoff : 1e10;
   for (int it = 0; it < kMaxIterations; ++it) {
     iterations_ = it + 1;
-    // The bound costs a pass over the rows and a solve (a sixth of an iteration); most
-    // nodes of a search end pruned here, so it is checked on every iteration after the first
-    // two (measured: 11 % fewer iterations on pruned nodes, 5-10 % less CPU time overall
-    // than every third iteration).
-    if (it >= 2) {
-      lower_bound_ = std::max(lower_bound_, dual_value(lam_));
-      if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
-    }
-
     // Residuals.
+    double vhv = 0.0, qv = 0.0;
     for (int i = 0; i < n_; ++i) {
-      double sum = q_[i];
+      double sum = 0.0;
       for (int k = std::max(0, i - bw_); k <= std::min(n_ - 1, i + bw_); ++k) {
         const double hik = k <= i ? h_[i * (bw_ + 1) + (k - i + bw_)] : h_[k * (bw_ + 1) + (i - k + bw_)];
         sum += hik * v_[k];
       }
-      rd_[i] = sum;
+      vhv += v_[i] * sum;
+      qv += q_[i] * v_[i];
+      rd_[i] = sum + q_[i];
     }
     double rp_max = 0.0, mu = 0.0;
     for (int r = 0; r < m; ++r) {
@@ -205,6 +232,15 @@ QpResult BandedQp::solve(double cutoff) {
       mu += s_[r] * lam_[r];
     }
     mu = m > 0 ? mu / m : 0.0;
+    // lower_bound_ is proven; a point this close to feasible with an objective this close
+    // to it says the bound is within stop_gap of the optimum (a node's bound needs no more).
+    if (stop_gap > 0.0 && it >= 2 && rp_max <= 1e-6 * b_norm) {
+      const double obj = constant_ + qv + 0.5 * vhv;
+      if (obj - lower_bound_ <= stop_gap * std::max(1.0, std::abs(obj))) {
+        objective_ = obj;
+        return QpResult::kOptimal;
+      }
+    }
     double rd_max = 0.0;
     for (double x : rd_) rd_max = std::max(rd_max, std::abs(x));
     if (rp_max <= 1e-8 * b_norm && rd_max <= 1e-8 * q_norm && mu <= 1e-10) {
@@ -220,19 +256,25 @@ QpResult BandedQp::solve(double cutoff) {
     }
 
     // Newton matrix H + Aᵀ W A, W = λ / s.
-    kkt_ = h_;
-    double* kkt = kkt_.data();
     for (int r = 0; r < m; ++r) {
       inv_s_[r] = 1.0 / s_[r];
       w_[r] = lam_[r] * inv_s_[r];
-      const LinearForm& f = rows_[r];
-      for (int a = 0; a < f.size; ++a) {
-        double* row = kkt + f.idx[a] * bw_ + bw_;  // band(i, k) = kkt[i*(bw+1) + k - i + bw]
-        const double wa = w_[r] * f.coef[a];
-        for (int b = 0; b <= a; ++b) row[f.idx[b]] += wa * f.coef[b];
-      }
     }
-    kkt_backup_ = kkt_;
+    // Assembled again rather than copied when the factorisation fails (rarely): the copy
+    // cost every iteration a pass over the band.
+    auto assemble = [&] {
+      kkt_ = h_;
+      double* kkt = kkt_.data();
+      for (int r = 0; r < m; ++r) {
+        const LinearForm& f = rows_[r];
+        for (int a = 0; a < f.size; ++a) {
+          double* row = kkt + f.idx[a] * bw_ + bw_;  // band(i, k) = kkt[i*(bw+1) + k - i + bw]
+          const double wa = w_[r] * f.coef[a];
+          for (int b = 0; b <= a; ++b) row[f.idx[b]] += wa * f.coef[b];
+        }
+      }
+    };
+    assemble();
     if (!factor(kkt_)) {
       // Late iterations can make W span 1e-12..1e12, and rounding then breaks the
       // factorisation of a matrix that is positive definite in exact arithmetic. A small
@@ -242,7 +284,7 @@ QpResult BandedQp::solve(double cutoff) {
       for (int i = 0; i < n_; ++i) diag_max = std::max(diag_max, std::abs(band(h_, i, i)));
       bool factored = false;
       for (double shift = 1e-10 * std::max(1.0, diag_max); shift < 1e-2 * std::max(1.0, diag_max) && !factored; shift *= 100.0) {
-        kkt_ = kkt_backup_;
+        assemble();
         for (int i = 0; i < n_; ++i) band(kkt_, i, i) += shift;
         factored = factor(kkt_);
       }
@@ -289,6 +331,16 @@ QpResult BandedQp::solve(double cutoff) {
     const double sigma = mu > 0.0 ? std::pow(mu_aff / mu, 3) : 0.0;
     for (int r = 0; r < m; ++r) rc[r] = s_[r] * lam_[r] + ds_aff[r] * dl_aff[r] - sigma * mu;
     direction(rc, ds_, dl_);
+    // The weak-duality bound holds for any λ >= 0. Most nodes of a search end pruned by it,
+    // so it is taken on every iteration, at the full Newton step's multipliers (clipped at
+    // 0) rather than at the damped iterate: they are nearer the dual optimum. On the stairs
+    // the pruned nodes end after 5.9 iterations, against 8.5 with the bound at the iterate
+    // from the third iteration on (the code before); the affine predictor's multipliers
+    // prune later (8.3 per node QP), both together no sooner than the full step alone.
+    lam_full_.resize(m);
+    for (int r = 0; r < m; ++r) lam_full_[r] = std::max(0.0, lam_[r] + dl_[r]);
+    lower_bound_ = std::max(lower_bound_, dual_value(lam_full_));
+    if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
     const double alpha = std::min(1.0, 0.99 * max_step(ds_, dl_));
     for (int i = 0; i < n_; ++i) v_[i] += alpha * dv_[i];
     for (int r = 0; r < m; ++r) {

@@ -41,6 +41,7 @@
 #include <climits>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 namespace foothold::footstep_planner {
@@ -52,6 +53,15 @@ constexpr int kPolygonSides = 16;
 constexpr int kUnassigned = INT_MIN;
 constexpr int kFinalFirstRegions = 24;
 constexpr double kGoalYawPiece = 0.1;  // rad, see Search::region_goal_least
+// Relative accuracy of an inner node's bound (BandedQp::solve's stop_gap). Measured on the
+// stairs: 1e-5 leaves every node count as it was and takes the QPs that end optimal from
+// 12.8 to 10.4 iterations; 1e-4 10.0, 1e-3 9.5 with 1 % more nodes.
+constexpr double kNodeStopGap = 1e-5;
+// Share of the reach discs' tabulated bearing range whose sides an inner node keeps (a leaf
+// keeps them all; see Search::build). Measured with 0.5: the same node counts on the stairs
+// and tilted blocks, 8-13 % fewer instructions on flat ground, stones and stairs; with 0.25
+// up to 2.5x the nodes (stairs re-plans, the 7 x 4 stones).
+constexpr double kInnerBearingScale = 0.5;
 // A step with more candidate regions than this is branched on its region before its sector
 // (Search::children). Measured: with 1 or 2 the stairs' treads (2-3 candidates) took 14 %
 // fewer nodes but no less CPU time; with 3, 5 or 8 the stairs were unchanged and the tilted
@@ -65,10 +75,18 @@ struct Assignment {
   int sector = kUnassigned;
 };
 
+// A solved node's relaxed steps (Search::poses) and final QP iterate, shared by its
+// children to start their QPs from.
+struct ParentStart {
+  std::vector<double> pose;
+  QpIterate iterate;
+};
+
 struct Node {
   int problem = 0;
   std::vector<Assignment> assigned;  // a prefix, and perhaps the final step's region
   double lower_bound = -kInf;
+  std::shared_ptr<const ParentStart> parent;  // null at a root
 };
 
 struct SubProblem {
@@ -338,6 +356,8 @@ class Search {
   /// QP is left unbuilt). The node's bound is the QP's plus constant().
   bool build(const SubProblem& sp, const std::vector<Assignment>& as, BandedQp& qp, double prune_at = kInf) {
     const int n = sp.n;
+    leaf_ = true;  // every step's region and sector chosen: the QP must be the exact model
+    for (const Assignment& a : as) leaf_ = leaf_ && a.region >= 0 && a.sector != kUnassigned;
     qp.reset(kNv * n, 2 * kNv - 1);
     constant_ = params_.step_cost * n;
     // Per step: physical quantities as linear forms of the variables.
@@ -413,25 +433,33 @@ class Search {
       const double sigma = side_sign(foot);
       const double e_prev = j == 1 ? 0.0 : e_;
       // Reach: the discs, each an inscribed polygon about its (approximately)
-      // rotated centre, shrunk by the chord error e·|o|. When the previous foot's rotation
-      // is a chord (or exact), only the sides facing the bearings the other discs leave can
+      // rotated centre, shrunk by the chord error e·|o|. With the previous foot's rotation
+      // a chord (or exact), only the sides facing the bearings the other discs leave can
       // bind (tabulated in the constructor, widened by the sector's half width and a side's
       // half angle); the others are left out without changing the feasible set.
+      // With the previous foot's sector open, its (c, s) may lie anywhere in the hull of
+      // the arc; the discs are then left out altogether and the support rows below bound
+      // the reach (a relaxation; a leaf has every sector). Over half of a node QP's rows
+      // were those 32 sides per open step: 3-20 % more nodes, about a quarter fewer
+      // instructions on the stairs and tilted blocks (README, sixth pass). An inner node
+      // keeps only the sides within half the tabulated bearing range (kInnerBearingScale),
+      // again a relaxation.
       const bool prev_chord = j == 1 || as[j - 2].sector != kUnassigned;
       const double prev_mid = j == 1 ? fixed_pose(sp, 0).v[kYaw]
                                : (prev_chord ? 0.5 * (sector_lo(as[j - 2].sector) + sector_hi(as[j - 2].sector)) : 0.0);
       const double prev_half = j == 1 ? 0.0 : 0.5 * w_;
-      for (int d = 0; d < num_discs_; ++d) {
+      for (int d = 0; d < num_discs_ && prev_chord; ++d) {
         const int sides = discs_[d].sides;
         const Eigen::Vector2d o(discs_[d].c.x(), sigma * discs_[d].c.y());
         const double rho = (discs_[d].r - e_prev * o.norm()) * std::cos(M_PI / sides);
         // A right foot's frame is the left's mirrored in y: bearings change sign.
         const double b_lo = sigma > 0 ? discs_[d].bearing_lo : -discs_[d].bearing_hi;
         const double b_hi = sigma > 0 ? discs_[d].bearing_hi : -discs_[d].bearing_lo;
-        const double b_mid = prev_mid + 0.5 * (b_lo + b_hi), b_half = 0.5 * (b_hi - b_lo) + prev_half + M_PI / sides;
+        const double b_mid = prev_mid + 0.5 * (b_lo + b_hi);
+        const double b_half = 0.5 * (b_hi - b_lo) * (leaf_ ? 1.0 : kInnerBearingScale) + prev_half + M_PI / sides;
         for (int m = 0; m < sides; ++m) {
           const double phi = 2 * M_PI * m / sides;
-          if (prev_chord && std::abs(wrap_pi(phi - b_mid)) > b_half) continue;
+          if (std::abs(wrap_pi(phi - b_mid)) > b_half) continue;
           const double nx = std::cos(phi), ny = std::sin(phi);
           LinearForm f;
           axpy(f, nx, sp, j, kX);
@@ -442,7 +470,7 @@ class Search {
           axpy(f, -(nx * o.x() + ny * o.y()), sp, j - 1, kC);
           axpy(f, -(-nx * o.y() + ny * o.x()), sp, j - 1, kS);
           f.constant -= rho;
-          qp.add_constraint(f);
+          qp.add_constraint(f, row_tag(j, 0, 64 * d + m));
         }
       }
       if (!prev_chord) {
@@ -457,7 +485,7 @@ class Search {
           axpy(f, -std::cos(phi), sp, j - 1, kX);
           axpy(f, -std::sin(phi), sp, j - 1, kY);
           f.constant -= h;
-          qp.add_constraint(f);
+          qp.add_constraint(f, row_tag(j, 1, m));
         }
       }
       // Height change and yaw change limits.
@@ -468,8 +496,8 @@ class Search {
         LinearForm down = negated(up);
         up.constant -= params_.max_step_up_m;
         down.constant -= params_.max_step_down_m;
-        qp.add_constraint(up);
-        qp.add_constraint(down);
+        qp.add_constraint(up, row_tag(j, 2, 0));
+        qp.add_constraint(down, row_tag(j, 2, 1));
         double dmin, dmax;
         yaw_limits(foot, &dmin, &dmax);
         LinearForm dy;
@@ -478,8 +506,8 @@ class Search {
         LinearForm dyn = negated(dy);
         dy.constant -= dmax;
         dyn.constant += dmin;
-        qp.add_constraint(dy);
-        qp.add_constraint(dyn);
+        qp.add_constraint(dy, row_tag(j, 2, 2));
+        qp.add_constraint(dyn, row_tag(j, 2, 3));
       }
       // Region.
       const Assignment& a = as[j - 1];
@@ -528,27 +556,27 @@ class Search {
             // Without a sector only the centre's half-foot-width clearance is implied.
             f.constant -= a.sector != kUnassigned ? r.offsets[ed] - e_here * k.norm()
                                                   : r.offsets[ed] - 0.5 * params_.foot_width_m;
-            qp.add_constraint(f);
+            qp.add_constraint(f, row_tag(j, 3, static_cast<int>(4 * ed) + ki));
             if (a.sector == kUnassigned) break;
           }
         }
       } else {
         const Candidates& cand = candidates(sp, as, last, j - last);
         if (cand.count == 0) return false;
-        bound(qp, sp, j, kX, cand.lo.x(), cand.hi.x());
-        bound(qp, sp, j, kY, cand.lo.y(), cand.hi.y());
-        bound(qp, sp, j, kZ, cand.zlo, cand.zhi);
+        bound(qp, sp, j, kX, cand.lo.x(), cand.hi.x(), row_tag(j, 4, 0));
+        bound(qp, sp, j, kY, cand.lo.y(), cand.hi.y(), row_tag(j, 4, 2));
+        bound(qp, sp, j, kZ, cand.zlo, cand.zhi, row_tag(j, 4, 4));
         for (const HeightCut& cut : cand.cuts) {
           LinearForm f;
           axpy(f, cut.a.x(), sp, j, kX);
           axpy(f, cut.a.y(), sp, j, kY);
           axpy(f, cut.c, sp, j, kZ);
           f.constant -= cut.h;
-          qp.add_constraint(f);
+          qp.add_constraint(f, row_tag(j, 5, static_cast<int>(&cut - cand.cuts.data())));
         }
       }
       // Yaw sector or interval, and the hull of the arc for unassigned (c, s).
-      bound(qp, sp, j, kYaw, intervals_[j].first, intervals_[j].second);
+      bound(qp, sp, j, kYaw, intervals_[j].first, intervals_[j].second, row_tag(j, 6, 0));
       if (a.sector == kUnassigned) {
         // The hull covers every sector a child may pick, so each child's chord lies in it.
         const double lo = sector_lo(sector_of(intervals_[j].first)), hi = sector_hi(sector_of(intervals_[j].second));
@@ -560,7 +588,7 @@ class Search {
           axpy(f, std::cos(phi), sp, j, kC);
           axpy(f, std::sin(phi), sp, j, kS);
           f.constant -= 1.0;
-          qp.add_constraint(f);
+          qp.add_constraint(f, row_tag(j, 7, t));
         }
         if (width < M_PI) {
           const double mid = 0.5 * (lo + hi);
@@ -568,7 +596,7 @@ class Search {
           axpy(f, -std::cos(mid), sp, j, kC);
           axpy(f, -std::sin(mid), sp, j, kS);
           f.constant += std::cos(0.5 * width);
-          qp.add_constraint(f);
+          qp.add_constraint(f, row_tag(j, 7, 9));
         }
         // Tie (c, s) to θ: over an interval within ±π/2 of a direction φ, cos(θ − φ) is
         // concave, so it lies above its chord ℓ(θ); every child's (c, s) is within e of the
@@ -586,7 +614,7 @@ class Search {
             axpy(f, -std::sin(phi), sp, j, kS);
             axpy(f, slope, sp, j, kYaw);
             f.constant += flo - slope * ylo - e_ - (span > 1e-9 ? 0.0 : 1e-9);
-            qp.add_constraint(f);
+            qp.add_constraint(f, row_tag(j, 8, k));
           }
         }
       }
@@ -650,6 +678,9 @@ class Search {
   }
 
   double constant() const { return constant_; }
+  /// Whether the node built last has every step's region and sector: its QP is the exact
+  /// model and its solution a plan; an inner node's QP is a relaxation.
+  bool leaf() const { return leaf_; }
   /// A second lower bound on every plan below the node built last, valid with the QP's:
   /// the step costs plus the goal terms of the last two feet when each stands as near to its
   /// goal pose as its region in some chain of regions from the start allows, plus the
@@ -659,6 +690,28 @@ class Search {
   /// between two halves of the peak) its bound stays near zero; this one does not, and it
   /// prunes a node before its QP is solved.
   double goal_bound() const { return goal_bound_; }
+
+  /// Every step's x, y, z, yaw, c, s (kNv per step) in the QP solution v of the node built
+  /// last.
+  void poses(const std::vector<double>& v, int n, std::vector<double>* out) const {
+    out->resize(static_cast<size_t>(kNv) * n);
+    for (int j = 1; j <= n; ++j)
+      for (int i = 0; i < kNv; ++i) (*out)[kNv * (j - 1) + i] = phys_[j].q[i].eval(v.data());
+  }
+
+  /// A starting point for the QP of the node built last that puts its steps where `pose`
+  /// (from poses() at its parent) has them: variables that still stand for a quantity take
+  /// its value, those the node fixed (z on a region's plane, c and s on a sector's chord)
+  /// stay at 0, their minimiser.
+  void start_from(const std::vector<double>& pose, int n, std::vector<double>* v) const {
+    v->assign(static_cast<size_t>(kNv) * n, 0.0);
+    for (int j = 1; j <= n; ++j)
+      for (int i = 0; i < kNv; ++i) {
+        const LinearForm& q = phys_[j].q[i];
+        if (q.size == 1 && q.idx[0] == kNv * (j - 1) + i && q.coef[0] == 1.0 && q.constant == 0.0)
+          (*v)[kNv * (j - 1) + i] = pose[kNv * (j - 1) + i];
+      }
+  }
 
   /// The step's relaxed or exact position from a QP solution.
   Eigen::Vector3d position(const std::vector<double>& v, int j) const {
@@ -1040,6 +1093,10 @@ class Search {
     f.constant += a * g.constant;
   }
 
+  // A row's identity across nodes (step, kind of row, index within the kind), increasing in
+  // the order build() adds rows, so a child's QP can take its parent's multipliers.
+  static int row_tag(int j, int kind, int index) { return (j * 16 + kind) * 1024 + std::min(index, 1023); }
+
   static LinearForm negated(const LinearForm& f) {
     LinearForm g = f;
     for (int k = 0; k < g.size; ++k) g.coef[k] = -g.coef[k];
@@ -1047,14 +1104,14 @@ class Search {
     return g;
   }
 
-  void bound(BandedQp& qp, const SubProblem& sp, int j, int quantity, double lo, double hi) const {
+  void bound(BandedQp& qp, const SubProblem& sp, int j, int quantity, double lo, double hi, int tag) const {
     LinearForm up, down;
     axpy(up, 1, sp, j, quantity);
     up.constant -= hi;
     axpy(down, -1, sp, j, quantity);
     down.constant += lo;
-    qp.add_constraint(up);
-    qp.add_constraint(down);
+    qp.add_constraint(up, tag);
+    qp.add_constraint(down, tag + 1);
   }
 
   static double box_distance(const Region& a, const Region& b) {
@@ -1219,6 +1276,7 @@ class Search {
   std::vector<int> from_;  // per step: the last step before it with region and sector (0 = start)
   std::vector<std::pair<double, Assignment>> scored_;
   double constant_ = 0.0;
+  bool leaf_ = false;
   double goal_bound_ = 0.0;
   double goal_least_[2] = {0, 0};  // least goal cost of the last step and the one before (region_sequence_bound)
   std::vector<double> piece_d2_;  // piece_distance2 per (foot, region, yaw piece); -1 until computed
@@ -1392,6 +1450,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
 
   auto worse = [](const Node& a, const Node& b) { return a.lower_bound > b.lower_bound; };
   std::vector<Assignment> kids;
+  std::vector<double> start;
   // Follows a node's best child down to a leaf; the siblings go to `pending` (a heap when
   // `heap`). Returns the nodes solved.
   auto dive = [&](Node node, std::vector<Node>& pending, bool heap) {
@@ -1404,8 +1463,17 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
       const SubProblem& sp = subs[node.problem];
       if (!search.build(sp, node.assigned, qp, node_cutoff())) return solved;
+      // A child's QP differs from its parent's in one step's rows: it starts from the
+      // parent's steps and final multipliers (BandedQp::warm_start).
+      if (node.parent) {
+        search.start_from(node.parent->pose, sp.n, &start);
+        qp.warm_start(start, &node.parent->iterate);
+      }
       const double c = search.constant();
-      const QpResult res = qp.solve(node_cutoff() - c);
+      // Only a leaf's solution becomes a plan; an inner node needs only its bound, which its
+      // QP proves within kNodeStopGap of the optimum sooner than it converges.
+      const bool leaf = search.leaf();
+      const QpResult res = qp.solve(node_cutoff() - c, leaf ? 0.0 : kNodeStopGap);
       ++plan.nodes;
       ++solved;
       plan.qp_iterations += qp.iterations();
@@ -1418,7 +1486,8 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
         return solved;
       }
       // A child's plans are among its parent's: the parent's bound holds too.
-      const double value = std::max({qp.objective() + c, search.goal_bound(), node.lower_bound});
+      const double proven = leaf ? qp.objective() : qp.lower_bound();
+      const double value = std::max({proven + c, search.goal_bound(), node.lower_bound});
       if (value >= cutoff()) return solved;
       const int k = search.branch_index(sp, node.assigned);
       if (k < 0) {
@@ -1427,8 +1496,14 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
       search.children(sp, node.assigned, k, qp.solution(), &kids);
       if (kids.empty()) return solved;
+      {
+        auto parent = std::make_shared<ParentStart>();
+        search.poses(qp.solution(), sp.n, &parent->pose);
+        qp.save_iterate(&parent->iterate);
+        node.parent = std::move(parent);
+      }
       for (size_t i = kids.size() - 1; i >= 1; --i) {
-        Node sibling{node.problem, node.assigned, value};
+        Node sibling{node.problem, node.assigned, value, node.parent};
         sibling.assigned[k] = kids[i];
         pending.push_back(std::move(sibling));
         if (heap) std::push_heap(pending.begin(), pending.end(), worse);
@@ -1445,7 +1520,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
   std::vector<Node> open;
   int tried_after_reaching = 0;
   for (int i : order) {
-    Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound};
+    Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound, {}};
     if (timed_out || root.lower_bound >= cutoff() || (incumbent_reaches && ++tried_after_reaching > 2)) {
       open.push_back(std::move(root));
       continue;

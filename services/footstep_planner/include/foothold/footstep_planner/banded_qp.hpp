@@ -20,7 +20,18 @@ struct LinearForm {
 
   /// Adds coef·v[i], merging with an existing term on i.
   void add(int i, double c);
-  double eval(const double* v) const;
+  double eval(const double* v) const {
+    double sum = constant;
+    for (int k = 0; k < size; ++k) sum += coef[k] * v[idx[k]];
+    return sum;
+  }
+};
+
+/// The final iterate of a solve (slacks and multipliers per row, rows named by their tags),
+/// kept to start a related problem from.
+struct QpIterate {
+  std::vector<int> tags;
+  std::vector<double> s, lam;
 };
 
 enum class QpResult { kOptimal, kInfeasible, kCutoff, kNotConverged };
@@ -35,12 +46,23 @@ class BandedQp {
   void add_linear(int i, double coef);
   /// H[i][i] += value (regularisation and unused variables).
   void add_diagonal(int i, double value);
-  /// form <= 0, i.e. Σ coef·v <= -constant.
-  void add_constraint(const LinearForm& form);
+  /// form <= 0, i.e. Σ coef·v <= -constant. `tag` names the row for warm starts (rows
+  /// added in increasing tag order match a QpIterate's rows in one pass).
+  void add_constraint(const LinearForm& form, int tag = -1);
+
+  /// Starts the next solve() from the primal point v0 (n values; it need not be feasible)
+  /// and, where a row's tag is in `from` (may be null), that row's slack and multiplier,
+  /// instead of the unconstrained minimiser: a child node from its parent's iterate.
+  void warm_start(const std::vector<double>& v0, const QpIterate* from);
+  /// The last solve's final slacks and multipliers.
+  void save_iterate(QpIterate* out) const;
 
   /// Solves. Stops early with kCutoff once a proven lower bound reaches `cutoff`.
   /// kInfeasible when the dual bound diverges (a Farkas certificate, within tolerance).
-  QpResult solve(double cutoff);
+  /// With stop_gap > 0 it may also end kOptimal at a point within 1e-6 of feasibility
+  /// whose objective is within stop_gap (relative) of lower_bound(): then lower_bound(),
+  /// not objective(), is the proven value.
+  QpResult solve(double cutoff, double stop_gap = 0.0);
 
   /// Primal solution (valid after kOptimal).
   const std::vector<double>& solution() const { return v_; }
@@ -63,12 +85,16 @@ class BandedQp {
   double constant_ = 0.0;
   double q_hinv_q_ = 0.0;
   std::vector<LinearForm> rows_;
+  std::vector<int> tags_;
+  const QpIterate* warm_from_ = nullptr;
   std::vector<double> h_chol_;
   bool h_factored_ = false;
+  bool warm_ = false;
+  std::vector<double> v_start_;
 
   // workspace, reused between solves
-  std::vector<double> v_, s_, lam_, kkt_, kkt_backup_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
-  std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_;
+  std::vector<double> v_, s_, lam_, kkt_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
+  std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_, lam_full_;
   double objective_ = 0.0;
   double lower_bound_ = 0.0;
   int iterations_ = 0;
