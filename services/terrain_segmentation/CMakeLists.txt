@@ -14,9 +14,10 @@ add_library(foothold_terrain_segmentation
   src/regions_json.cpp
   src/render.cpp)
 # The per-point loops of the normals sum floats (plane scores, covariances); letting the compiler
-# reassociate those sums is what lets it vectorize them (it halved the normals stage).
+# reassociate those sums is what lets it vectorize them (it halved the normals stage). Without
+# errno, square roots vectorize too (the plane fits run across points in vector lanes).
 set_source_files_properties(src/robust_normal_estimator.cpp PROPERTIES
-  COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math")
+  COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math;-fno-math-errno")
 target_include_directories(foothold_terrain_segmentation PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(foothold_terrain_segmentation SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # OpenCV core + imgproc only: imgcodecs alone would load ~120 shared libraries into the

@@ -10,6 +10,8 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "foothold/terrain_segmentation/neighborhoods.hpp"
 #include "foothold/terrain_segmentation/polygon_fitting.hpp"
 #include "foothold/terrain_segmentation/robust_normal_estimator.hpp"
@@ -85,6 +87,66 @@ TEST(RobustNormalEstimator, KeepsTheStepEdgeWhereLeastSquaresRoundsIt) {
   EXPECT_LT(ransac[n * 95 / 100], 5.0);
   EXPECT_LT(std::count_if(ransac.begin(), ransac.end(), [](double a) { return a > 20.0; }), static_cast<long>(n / 50) + 1);
   EXPECT_GT(pca[pca.size() / 2], 10.0);
+}
+
+// The least-squares fits run across blocks of points in vector lanes: every point's plane must
+// still be its own neighbourhood's, including the points of short last blocks, points without
+// enough neighbours and degenerate (collinear) neighbourhoods among them.
+TEST(RobustNormalEstimator, LeastSquaresNormalsAreEachNeighbourhoodsOwn) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.001f);
+  std::uniform_real_distribution<float> u(-0.5f, 0.5f);
+  std::vector<Eigen::Vector3f> points;
+  // A gently curved surface: the normal turns by up to ~30 degrees over the patch.
+  for (int i = 0; i < 3001; ++i) {
+    const float x = u(rng), y = u(rng);
+    points.emplace_back(x, y, 0.3f * x * x - 0.2f * x * y + 0.1f * y + noise(rng));
+  }
+  // A collinear line far from it, and isolated points with fewer than 3 neighbours.
+  for (int i = 0; i < 20; ++i) points.emplace_back(3.0f + 0.004f * static_cast<float>(i), 3.0f, 1.0f);
+  for (int i = 0; i < 7; ++i) points.emplace_back(-3.0f - static_cast<float>(i), -3.0f, 0.0f);
+  SegmentationOptions options;
+  options.normals.robust = false;
+  const Neighborhoods neighbors = build_neighborhoods(&points, options.neighborhood, 2);
+  for (const int threads : {1, 2}) {
+    std::vector<Eigen::Vector3f> normals;
+    std::vector<float> residual;
+    RobustNormalEstimator(options.normals, options.neighborhood.radius_m, threads)
+        .estimate(points, neighbors, &normals, &residual);
+    ASSERT_EQ(normals.size(), points.size());
+    // (build_neighborhoods reorders the points: the line is at x = 3, the isolated ones at x < -2.)
+    int fitted = 0, line_degenerate = 0, isolated_sparse = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const int count = neighbors.size_of(i);
+      if (count < options.normals.min_neighbors) {
+        EXPECT_EQ(normals[i].squaredNorm(), 0.0f) << "point " << i << " has " << count << " neighbours";
+        isolated_sparse += points[i].x() < -2.0f;
+        continue;
+      }
+      // The reference: the same points (the point and its neighbours) in double precision.
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      std::vector<Eigen::Vector3d> q{points[i].cast<double>()};
+      for (int j = 0; j < count; ++j) q.push_back(points[neighbors.of(i)[j]].cast<double>());
+      for (const Eigen::Vector3d& v : q) mean += v / static_cast<double>(q.size());
+      Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+      for (const Eigen::Vector3d& v : q) covariance += (v - mean) * (v - mean).transpose() / static_cast<double>(q.size());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+      if (!(solver.eigenvalues()(1) > 1e-10)) {  // collinear
+        EXPECT_EQ(normals[i].squaredNorm(), 0.0f) << "collinear point " << i;
+        line_degenerate += points[i].x() > 2.0f;
+        continue;
+      }
+      Eigen::Vector3d expected = solver.eigenvectors().col(0);
+      if (expected.z() < 0) expected = -expected;
+      ASSERT_GT(normals[i].squaredNorm(), 0.5f) << "point " << i;
+      EXPECT_LT(angle_deg(normals[i], expected.cast<float>()), 0.05) << "point " << i;
+      EXPECT_NEAR(residual[i], std::sqrt(std::max(0.0, solver.eigenvalues()(0))), 2e-5) << "point " << i;
+      fitted += std::abs(points[i].x()) < 1.0f;
+    }
+    EXPECT_GT(fitted, 2900);
+    EXPECT_EQ(line_degenerate, 20);
+    EXPECT_EQ(isolated_sparse, 7);
+  }
 }
 
 TEST(Neighborhoods, AreWithinTheRadiusNearestFirstAndBounded) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -138,14 +139,28 @@ BitRaster dilate_by_disc(const BitRaster& seeds, int radius_px) {
   return out;
 }
 
-// 255 where the raster is set, for OpenCV.
+// The 8 pixels (0 or 255) of each value of 8 raster bits, bit b first.
+struct ByteExpansion {
+  uint8_t pixels[256][8];
+  ByteExpansion() {
+    for (int v = 0; v < 256; ++v) {
+      for (int b = 0; b < 8; ++b) pixels[v][b] = ((v >> b) & 1) ? 255 : 0;
+    }
+  }
+};
+
+// 255 where the raster is set, for OpenCV. Eight pixels per table lookup: one bit at a time,
+// this was a tenth of the polygons' time (0.7 Mpx of outlines per terrain_med segmentation).
 cv::Mat to_mat(const BitRaster& raster) {
+  static const ByteExpansion expansion;
   cv::Mat out(raster.rows(), raster.cols(), CV_8UC1);
   std::vector<uint8_t> bytes(static_cast<std::size_t>(raster.words()) * 64);
   for (int r = 0; r < raster.rows(); ++r) {
     const uint64_t* row = raster.row(r);
     for (int k = 0; k < raster.words(); ++k) {
-      for (int b = 0; b < 64; ++b) bytes[static_cast<std::size_t>(64 * k + b)] = ((row[k] >> b) & 1) ? 255 : 0;
+      for (int j = 0; j < 8; ++j) {
+        std::memcpy(&bytes[static_cast<std::size_t>(64 * k + 8 * j)], expansion.pixels[(row[k] >> (8 * j)) & 0xFF], 8);
+      }
     }
     std::copy(bytes.begin(), bytes.begin() + raster.cols(), out.ptr<uint8_t>(r));
   }

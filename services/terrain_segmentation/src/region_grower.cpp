@@ -402,6 +402,8 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   std::vector<uint32_t> members;  // also the breadth-first queue
   members.reserve(n);
   IncrementalPlaneEstimator estimator;
+  std::vector<uint32_t> open_list(static_cast<std::size_t>(std::max(1, neighbors.stride)));
+  uint32_t* const open = open_list.data();
   for (const uint32_t seed : seeds) {
     if (!may_seed[seed] || closed[seed]) continue;
     estimator.reset();
@@ -418,9 +420,17 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
       const uint32_t current = members[head];
       const uint32_t* ids = neighbors.of(current);
       const int count = neighbors.size_of(current);
-      for (int j = 0; j < count; ++j) {  // nearest first
-        const uint32_t candidate = ids[j];
-        if (closed[candidate]) continue;
+      // The open neighbours first, without a branch: most are closed already (each point is
+      // in two dozen lists), in no pattern the predictor could learn. A neighbour open now can
+      // only be closed by its own acceptance below (a list holds each point once), so the
+      // tests see the same candidates in the same order.
+      int num_open = 0;
+      for (int j = 0; j < count; ++j) {
+        open[num_open] = ids[j];
+        num_open += !closed[ids[j]];
+      }
+      for (int j = 0; j < num_open; ++j) {  // nearest first
+        const uint32_t candidate = open[j];
         if (std::abs(plane.distance(points[candidate])) >= max_distance) continue;
         if (normals[candidate].dot(plane.normal) < min_cos) continue;
         closed[candidate] = 1;

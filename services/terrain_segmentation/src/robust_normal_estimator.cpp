@@ -12,9 +12,11 @@
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define FOOTHOLD_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #define FOOTHOLD_ALWAYS_INLINE inline __attribute__((always_inline))
+#define FOOTHOLD_NOINLINE __attribute__((noinline))
 #else
 #define FOOTHOLD_VECTOR_CLONES
 #define FOOTHOLD_ALWAYS_INLINE inline
+#define FOOTHOLD_NOINLINE
 #endif
 
 namespace foothold::terrain_segmentation {
@@ -29,18 +31,33 @@ constexpr float kMinTriangleFraction = 0.05f;
 constexpr int kWidth = 8;
 inline int padded(int n) { return (n + kWidth - 1) / kWidth * kWidth; }
 
-// Least-squares plane (unit normal, and offset: normal . centroid) of the neighbour offsets
-// (x, y, z)[0..n) within `band` of the plane select . q = select_offset (all of them when
-// select is zero), plus the query point itself (the origin); the arrays are zero-padded to
-// padded(n). Weights are 0/1 masks so the loop vectorizes. False when degenerate. The
-// smallest eigenvector of the 3x3 covariance C comes from its adjugate,
-// adj(C) = sum over eigenpairs of (product of the two other eigenvalues) v v^T, which is
-// dominated by the smallest one's v for planar sets; two power steps with adj(C) sharpen it.
-// That is a fraction of the cost of Eigen's closed-form solver (cubic roots through atan2/cos),
-// which took 9 % of the whole segmentation.
-FOOTHOLD_ALWAYS_INLINE bool least_squares_normal(const float* xs, const float* ys, const float* zs, int n,
-                          const Eigen::Vector3f& select, float select_offset, float band,
-                          Eigen::Vector3f* normal, float* offset, float* rms_m) {
+// Points go in blocks of kBlock: first each point's RANSAC, then the first least squares of
+// every point, then the second. A least-squares fit ends in a long chain of dependent steps
+// (divisions, square roots, the power steps); each round's sums are taken point by point and
+// the fits from them run across the block (fit_planes).
+constexpr std::size_t kBlock = 32;
+
+// The least-squares sums of a block's points (see accumulate_moments), one array per sum,
+// so that the fit that follows runs across the block's points in vector lanes.
+struct BlockMoments {
+  float w[kBlock], x[kBlock], y[kBlock], z[kBlock];
+  float xx[kBlock], xy[kBlock], xz[kBlock], yy[kBlock], yz[kBlock], zz[kBlock];
+};
+
+// A block's least-squares planes: unit normal (nx, ny, nz) toward +z, offset = normal .
+// centroid, RMS distance to the plane; ok[k] = 0 where degenerate.
+struct BlockPlanes {
+  float nx[kBlock], ny[kBlock], nz[kBlock], offset[kBlock], rms[kBlock];
+  float ok[kBlock];  // 1 or 0: a float, as the other lanes (a byte kept the loop from vectorizing)
+};
+
+// Sums for the least-squares plane of the neighbour offsets (x, y, z)[0..n) within `band` of
+// the plane select . q = select_offset (all of them when select is zero), plus the query
+// point itself (the origin), into slot k of *moments; the arrays are zero-padded to padded(n).
+// Weights are 0/1 masks so the loop vectorizes.
+FOOTHOLD_ALWAYS_INLINE void accumulate_moments(const float* xs, const float* ys, const float* zs, int n,
+                                               const Eigen::Vector3f& select, float select_offset, float band,
+                                               BlockMoments* moments, std::size_t k) {
   const float sx = select.x(), sy = select.y(), sz = select.z();
   const float band_sq = select.squaredNorm() > 0 ? band * band : std::numeric_limits<float>::infinity();
   float w = 1, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
@@ -60,46 +77,83 @@ FOOTHOLD_ALWAYS_INLINE bool least_squares_normal(const float* xs, const float* y
     yz += my * zs[j];
     zz += mz * zs[j];
   }
-  if (w < 3) return false;
-  // In float: the sums already are, and the double version of this epilogue (divisions,
-  // square roots, conversions) took more time than the loop above.
-  const float inv_w = 1.0f / w;
-  const float mx = x * inv_w, my = y * inv_w, mz = z * inv_w;
-  const float c00 = xx * inv_w - mx * mx, c01 = xy * inv_w - mx * my, c02 = xz * inv_w - mx * mz;
-  const float c11 = yy * inv_w - my * my, c12 = yz * inv_w - my * mz, c22 = zz * inv_w - mz * mz;
-  Eigen::Matrix3f adj;
-  adj(0, 0) = c11 * c22 - c12 * c12;
-  adj(1, 1) = c00 * c22 - c02 * c02;
-  adj(2, 2) = c00 * c11 - c01 * c01;
-  adj(0, 1) = adj(1, 0) = c02 * c12 - c01 * c22;
-  adj(0, 2) = adj(2, 0) = c01 * c12 - c02 * c11;
-  adj(1, 2) = adj(2, 1) = c01 * c02 - c00 * c12;
-  int column = 0;
-  float column_sq = adj.col(0).squaredNorm();
-  for (int c = 1; c < 3; ++c) {
-    const float sq = adj.col(c).squaredNorm();
-    if (sq > column_sq) {
-      column_sq = sq;
-      column = c;
-    }
+  moments->w[k] = w;
+  moments->x[k] = x;
+  moments->y[k] = y;
+  moments->z[k] = z;
+  moments->xx[k] = xx;
+  moments->xy[k] = xy;
+  moments->xz[k] = xz;
+  moments->yy[k] = yy;
+  moments->yz[k] = yz;
+  moments->zz[k] = zz;
+}
+
+// The planes of the block's sums. The smallest eigenvector of the 3x3 covariance C
+// comes from its adjugate, adj(C) = sum over eigenpairs of (product of the two other
+// eigenvalues) v v^T, which is dominated by the smallest one's v for planar sets; two power
+// steps with adj(C) sharpen it. That is a fraction of the cost of Eigen's closed-form solver
+// (cubic roots through atan2/cos), which took 9 % of the whole segmentation. One point at a
+// time, the fit's chain of dependent divisions and square roots was a quarter of the normals'
+// time even with the next point's fit overlapping it; written across the block's points,
+// without a branch, it runs in vector lanes, eight points a step (normals -25 %). Built for
+// AVX2 and baseline x86-64 as estimate_points is (inlined there, the loop did not vectorize).
+FOOTHOLD_VECTOR_CLONES FOOTHOLD_NOINLINE void fit_planes(const BlockMoments& m, BlockPlanes* out) {
+  for (std::size_t k = 0; k < kBlock; ++k) {
+    // In float: the sums already are, and a double epilogue (divisions, square roots,
+    // conversions) took more time than the sums.
+    const float w = m.w[k];
+    const float inv_w = 1.0f / w;
+    const float mx = m.x[k] * inv_w, my = m.y[k] * inv_w, mz = m.z[k] * inv_w;
+    const float c00 = m.xx[k] * inv_w - mx * mx, c01 = m.xy[k] * inv_w - mx * my, c02 = m.xz[k] * inv_w - mx * mz;
+    const float c11 = m.yy[k] * inv_w - my * my, c12 = m.yz[k] * inv_w - my * mz, c22 = m.zz[k] * inv_w - mz * mz;
+    const float a00 = c11 * c22 - c12 * c12, a11 = c00 * c22 - c02 * c02, a22 = c00 * c11 - c01 * c01;
+    const float a01 = c02 * c12 - c01 * c22, a02 = c01 * c12 - c02 * c11, a12 = c01 * c02 - c00 * c12;
+    // The adjugate's largest column.
+    const float sq0 = a00 * a00 + a01 * a01 + a02 * a02;
+    const float sq1 = a01 * a01 + a11 * a11 + a12 * a12;
+    const float sq2 = a02 * a02 + a12 * a12 + a22 * a22;
+    const bool take1 = sq1 > sq0;
+    float vx = take1 ? a01 : a00, vy = take1 ? a11 : a01, vz = take1 ? a12 : a02;
+    float column_sq = take1 ? sq1 : sq0;
+    const bool take2 = sq2 > column_sq;
+    vx = take2 ? a02 : vx;
+    vy = take2 ? a12 : vy;
+    vz = take2 ? a22 : vz;
+    column_sq = take2 ? sq2 : column_sq;
+    const float trace = c00 + c11 + c22;
+    // Collinear or coincident points: two eigenvalues ~0 make the adjugate vanish.
+    const float trace_sq = trace * trace;
+    out->ok[k] = (w >= 3) & (trace > 1e-12f) & (column_sq > 1e-12f * trace_sq * trace_sq) ? 1.0f : 0.0f;
+    // Two power steps. The adjugate's entries are products of variances (1e-8 m^4 at 1 cm):
+    // rescaling before each step keeps the float far from underflow.
+    const float scale = 1.0f / std::sqrt(column_sq);
+    vx *= scale;
+    vy *= scale;
+    vz *= scale;
+    const auto power_step = [&] {
+      const float ux = a00 * vx + a01 * vy + a02 * vz;
+      const float uy = a01 * vx + a11 * vy + a12 * vz;
+      const float uz = a02 * vx + a12 * vy + a22 * vz;
+      const float inv_length = 1.0f / std::sqrt(ux * ux + uy * uy + uz * uz);
+      vx = ux * inv_length;
+      vy = uy * inv_length;
+      vz = uz * inv_length;
+    };
+    power_step();
+    power_step();
+    const float sign = vz < 0 ? -1.0f : 1.0f;
+    vx *= sign;
+    vy *= sign;
+    vz *= sign;
+    out->nx[k] = vx;
+    out->ny[k] = vy;
+    out->nz[k] = vz;
+    out->offset[k] = vx * mx + vy * my + vz * mz;
+    const float spread = vx * (c00 * vx + c01 * vy + c02 * vz) + vy * (c01 * vx + c11 * vy + c12 * vz) +
+                         vz * (c02 * vx + c12 * vy + c22 * vz);
+    out->rms[k] = std::sqrt(std::max(0.0f, spread));
   }
-  const float trace = c00 + c11 + c22;
-  // Collinear or coincident points: two eigenvalues ~0 make the adjugate vanish.
-  if (!(trace > 1e-12f) || !(column_sq > 1e-12f * trace * trace * trace * trace)) return false;
-  // Two power steps. The adjugate's entries are products of variances (1e-8 m^4 at 1 cm):
-  // rescaling after each step keeps the float far from underflow.
-  Eigen::Vector3f v = adj.col(column) * (1.0f / std::sqrt(column_sq));
-  v = adj * v;
-  v = adj * (v * (1.0f / v.norm()));
-  v *= 1.0f / v.norm();
-  if (v.z() < 0) v = -v;
-  *normal = v;
-  *offset = v.x() * mx + v.y() * my + v.z() * mz;
-  const float spread = v.x() * (c00 * v.x() + c01 * v.y() + c02 * v.z()) +
-                       v.y() * (c01 * v.x() + c11 * v.y() + c12 * v.z()) +
-                       v.z() * (c02 * v.x() + c12 * v.y() + c22 * v.z());
-  *rms_m = std::sqrt(std::max(0.0f, spread));
-  return true;
 }
 
 struct NormalTask {
@@ -111,14 +165,6 @@ struct NormalTask {
   Eigen::Vector3f* normals;
   float* residual_m;
 };
-
-// Points go in blocks of kBlock: first each point's RANSAC, then each point's first least
-// squares, then each point's second. A least-squares fit ends in a long chain of dependent
-// steps (divisions, square roots, the power steps: a quarter of the normals' time). The core
-// overlaps such a chain only with independent work close behind it in the instruction
-// stream: in these loops that is the next point's fit; one point at a time, it was the next
-// point's RANSAC, too far ahead.
-constexpr std::size_t kBlock = 32;
 
 // Points [begin, end); xs, ys, zs: room for kBlock * padded(neighbors->stride) offsets. Compiled
 // twice, for AVX2 + FMA and for the baseline x86-64 (picked at load time): the scoring and
@@ -134,6 +180,9 @@ void estimate_points(const NormalTask& task, std::size_t begin, std::size_t end,
   std::array<Eigen::Vector3f, kBlock> plane;
   std::array<float, kBlock> plane_offset;
   std::array<uint8_t, kBlock> has_plane;
+  // Slots past a short last block keep earlier values: fitted (whole vectors), never used.
+  BlockMoments moments{};
+  BlockPlanes fits;
   for (std::size_t block = begin; block < end; block += kBlock) {
     const std::size_t block_size = std::min(end - block, kBlock);
     for (std::size_t k = 0; k < block_size; ++k) {
@@ -241,20 +290,25 @@ void estimate_points(const NormalTask& task, std::size_t begin, std::size_t end,
     for (int round = 0; round < (task.options.robust ? 2 : 1); ++round) {
       const float band = round == 0 ? threshold : 0.5f * threshold;
       for (std::size_t k = 0; k < block_size; ++k) {
+        if (!has_plane[k]) {
+          moments.w[k] = 0;  // not fitted
+          continue;
+        }
+        accumulate_moments(xs_block + k * stride, ys_block + k * stride, zs_block + k * stride,
+                           task.neighbors->size_of(block + k), plane[k], plane_offset[k], band, &moments, k);
+      }
+      fit_planes(moments, &fits);
+      for (std::size_t k = 0; k < block_size; ++k) {
         if (!has_plane[k]) continue;
-        const std::size_t i = block + k;
-        Eigen::Vector3f normal;
-        float offset = 0, rms = 0;
-        if (!least_squares_normal(xs_block + k * stride, ys_block + k * stride, zs_block + k * stride,
-                                  task.neighbors->size_of(i), plane[k], plane_offset[k], band, &normal, &offset,
-                                  &rms)) {
+        if (fits.ok[k] == 0) {
           has_plane[k] = round > 0;  // a failed refit keeps the first fit
           continue;
         }
-        plane[k] = normal;
-        plane_offset[k] = offset;
-        task.normals[i] = normal;
-        task.residual_m[i] = rms;
+        const std::size_t i = block + k;
+        plane[k] = Eigen::Vector3f(fits.nx[k], fits.ny[k], fits.nz[k]);
+        plane_offset[k] = fits.offset[k];
+        task.normals[i] = plane[k];
+        task.residual_m[i] = fits.rms[k];
       }
     }
   }
