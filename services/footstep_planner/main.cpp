@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
       require(file.goal.has_value(), *args.get("--regions") + ": goal: missing (and no --goal given)");
       problem.goal = *file.goal;
     }
+    mark_start_soles(&problem, params);  // as the service does: the executor's stance soles
     std::vector<PlannedStep> previous;
     if (args.has("--previous")) previous = read_plan(*args.get("--previous")).steps;
 

@@ -4,6 +4,7 @@
 // beside the next riser stays walkable.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "foothold/footstep_planner/planner.hpp"
@@ -131,8 +132,12 @@ TEST(RegionMargins, NoFootStandsWhereRegionsOfDifferentTiltOverlapAtACrease) {
   // Each keeps its own side of the ridge, obstacle_margin_m from it.
   for (const Region& r : regions) {
     const Extent e = extent_of(r);
-    if (r.id == 0) EXPECT_NEAR(e.y_lo, 0.02, 1e-9);
-    if (r.id == 1) EXPECT_NEAR(e.y_hi, -0.02, 1e-9);
+    if (r.id == 0) {
+      EXPECT_NEAR(e.y_lo, 0.02, 1e-9);
+    }
+    if (r.id == 1) {
+      EXPECT_NEAR(e.y_hi, -0.02, 1e-9);
+    }
   }
   // A walk along the ridge keeps both feet wholly on their own halves.
   const Plan plan = plan_from(problem, params, {3.0, 0.13, 0.45 - 0.13 * t}, {3.0, -0.13, 0.45 - 0.13 * t}, {3.7, 0.0, 0.45}, 8);
@@ -159,8 +164,12 @@ TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
   std::vector<std::string> notes;
   for (const Region& r : preprocess_regions(problem.regions, params, &notes)) {
     const Extent e = extent_of(r);
-    if (r.id == 0) EXPECT_NEAR(e.x_hi, 6.36, 1e-9);
-    if (r.id == 1) EXPECT_NEAR(e.x_lo, 6.40, 1e-9);
+    if (r.id == 0) {
+      EXPECT_NEAR(e.x_hi, 6.36, 1e-9);
+    }
+    if (r.id == 1) {
+      EXPECT_NEAR(e.x_lo, 6.40, 1e-9);
+    }
   }
   const double z_foot = 0.2 + t * (6.38 - 6.1);
   const Plan plan = plan_from(problem, params, {6.1, 0.13, z_foot}, {6.1, -0.13, z_foot}, {6.9, 0.0, 0.2}, 6);
@@ -191,7 +200,9 @@ TEST(RegionMargins, ATopOnlyPartlyAboveARegionBlocksItWhereItIsAbove) {
     for (const auto& v : r.polygon_xy) {
       // Where the pallet stands 2 cm or more above the ramp (y < 0.97 at the ramp's end),
       // nothing of the ramp reaches within obstacle_margin_m of it.
-      if (v.y() > 0.05 && v.y() < 0.9) EXPECT_LE(v.x(), 2.805 - 0.02 + 1e-9) << "ramp vertex at y " << v.y();
+      if (v.y() > 0.05 && v.y() < 0.9) {
+        EXPECT_LE(v.x(), 2.805 - 0.02 + 1e-9) << "ramp vertex at y " << v.y();
+      }
     }
   }
   // A stance on the ramp's top steps up onto the pallet without a foot under its edge.
@@ -259,11 +270,49 @@ TEST(RegionMargins, NoFootGoesUnderTheLeaningSideOfATiltedBlock) {
   for (const PlannedStep& s : plan.steps) {
     if (s.region_id != 0) continue;
     const double c = std::cos(s.rpy_rad.z()), sn = std::sin(s.rpy_rad.z());
-    for (double kx : {-0.125, 0.125})
-      for (double ky : {-0.075, 0.075})
+    for (double kx : {-0.125, 0.125}) {
+      for (double ky : {-0.075, 0.075}) {
         EXPECT_LT(s.p_W.x() + c * kx - sn * ky, 4.459) << foot_name(s.foot) << " foot reaches under a tilted block";
+      }
+    }
   }
   EXPECT_NE(plan.steps.back().region_id, 0);
+}
+
+TEST(RegionMargins, TheStanceSolesDoNotCutTheTreadBelow) {
+  // From a stereo stairs walk: both feet on the third tread down (fused z 0.32, x to
+  // 4.390), their toes 1.6 cm past its nose; the tread below is fused 26.2 cm deep
+  // (x 4.427-4.689). The executor's stance soles (each foot grown by 1 cm) stand 17 cm above
+  // that tread and reach over its back edge: as terrain above they cut it to 24.2 cm, no
+  // sole fitted, and the robot stepped in place until a toe crept off the nose.
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = 0.03;
+  params.timeout_s = 5.0;
+  auto sole = [](int id, double x, double y, double z) { return box_top(id, x - 0.135, x + 0.135, y - 0.085, y + 0.085, z); };
+  Problem problem;
+  problem.regions = {box_top(0, 4.427, 4.689, -0.593, 0.592, 0.15), box_top(1, 4.129, 4.390, -0.593, 0.592, 0.32),
+                     box_top(2, 4.731, 6.292, -1.889, 0.547, 0.0), sole(3, 4.292, 0.136, 0.32), sole(4, 4.291, -0.126, 0.32)};
+  problem.start_left = {{4.292, 0.136, 0.32}, 0.0};
+  problem.start_right = {{4.291, -0.126, 0.32}, 0.0};
+  mark_start_soles(&problem, params);
+  for (const RegionInput& r : problem.regions) EXPECT_EQ(r.start_sole, r.id >= 3) << "region " << r.id;
+  problem.goal.p_W = {5.29, 0.0, 0.0};
+  params.max_steps = 6;
+  const Plan plan = plan_footsteps(problem, params);
+  ASSERT_FALSE(plan.steps.empty()) << plan.message;
+  EXPECT_EQ(validate_plan(problem, params, plan.steps), "");
+  EXPECT_TRUE(std::any_of(plan.steps.begin(), plan.steps.end(), [](const PlannedStep& s) { return s.region_id == 0; }))
+      << "no step on the tread below: " << plan.message;
+  EXPECT_EQ(plan.steps.back().region_id, 2) << plan.message;
+
+  // Unmarked, the soles are terrain above the tread and leave it shorter than a sole.
+  for (RegionInput& r : problem.regions) r.start_sole = false;
+  for (const Region& r : preprocess_regions(problem.regions, params, nullptr)) {
+    if (r.id == 0) {
+      EXPECT_LT(extent_of(r).x_hi - extent_of(r).x_lo, 0.25);
+    }
+  }
 }
 
 TEST(RegionMargins, ATreadReachingIntoTheGrownLandingAboveStaysOnePiece) {

@@ -109,6 +109,7 @@ Problem problem_from_request(const drc::footstep_plan_request_t& req, const Plan
     }
     problem.regions.push_back(std::move(in));  // an empty or unbounded-free polygon is dropped with a note
   }
+  mark_start_soles(&problem, *params);
   return problem;
 }
 

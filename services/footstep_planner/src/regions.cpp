@@ -267,6 +267,41 @@ std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vect
 
 }  // namespace
 
+namespace {
+
+// A region that is a start foot's sole and little more: a rectangle along the foot's yaw
+// holding all four of its corners, at most 1.5 cm larger on every side (the executor sends
+// each sole grown by 1 cm). A block top that holds a foot this tightly is rarer than the
+// soles, and then counts as a sole too.
+bool is_start_sole(const std::vector<Eigen::Vector3d>& polygon, const FootPose& foot, const PlannerParams& params) {
+  if (polygon.size() != 4) return false;
+  const double c = std::cos(foot.yaw_rad), s = std::sin(foot.yaw_rad);
+  const double hl = 0.5 * params.foot_length_m, hw = 0.5 * params.foot_width_m;
+  constexpr double kGrowth_m = 0.015, kAlign_rad = 0.02;
+  double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300;
+  for (size_t k = 0; k < 4; ++k) {
+    const Eigen::Vector2d d = (polygon[k] - foot.p_W).head<2>();
+    const double u = c * d.x() + s * d.y(), v = -s * d.x() + c * d.y();
+    lo_u = std::min(lo_u, u);
+    hi_u = std::max(hi_u, u);
+    lo_v = std::min(lo_v, v);
+    hi_v = std::max(hi_v, v);
+    const Eigen::Vector2d e = (polygon[(k + 1) % 4] - polygon[k]).head<2>();
+    const double angle = std::atan2(-s * e.x() + c * e.y(), c * e.x() + s * e.y());
+    const double off_axis = std::abs(std::remainder(angle, M_PI / 2));
+    if (off_axis > kAlign_rad) return false;
+  }
+  return lo_u <= -hl && hi_u >= hl && lo_v <= -hw && hi_v >= hw && lo_u >= -hl - kGrowth_m && hi_u <= hl + kGrowth_m &&
+         lo_v >= -hw - kGrowth_m && hi_v <= hw + kGrowth_m;
+}
+
+}  // namespace
+
+void mark_start_soles(Problem* problem, const PlannerParams& params) {
+  for (RegionInput& r : problem->regions)
+    r.start_sole = is_start_sole(r.polygon_W, problem->start_left, params) || is_start_sole(r.polygon_W, problem->start_right, params);
+}
+
 std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, const PlannerParams& params,
                                        std::vector<std::string>* notes) {
   auto note = [&](const RegionInput& r, size_t index, const std::string& why) {
@@ -375,7 +410,7 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
     const Surface& base = surfaces[i];
     std::vector<std::vector<Eigen::Vector2d>> pieces{base.polygon_xy};
     for (size_t k = 0; k < surfaces.size(); ++k) {
-      if (k == i || !usable[k]) continue;
+      if (k == i || !usable[k] || input[source[k]].start_sole) continue;
       const Surface& top = surfaces[k];
       double above_min = 1e300, above_max = -1e300;
       for (const auto& v : top.polygon_xy) {

@@ -32,6 +32,11 @@ struct Region {
   double signed_distance(const Eigen::Vector2d& p) const;
 };
 
+/// Sets RegionInput::start_sole on the regions that are a start foot's sole and little more
+/// (a rectangle along the foot holding it, at most 1.5 cm larger on every side): the task
+/// executor's stance soles. footstep-planner's service and one-shot both call it.
+void mark_start_soles(Problem* problem, const PlannerParams& params);
+
 /// Keeps the walkable regions of `input`: drops regions steeper than params.max_slope_rad,
 /// facing down, degenerate (under 3 distinct vertices or ~zero area), non-convex, with
 /// non-finite numbers, or too small to hold the foot. Each drop is described in `notes`.

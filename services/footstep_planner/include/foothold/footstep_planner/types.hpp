@@ -22,6 +22,11 @@ struct RegionInput {
   int id = 0;                          ///< caller's id (several pieces may share it)
   Eigen::Vector4d plane_W{0, 0, 1, 0};  ///< unit normal n and d with n·p + d = 0
   std::vector<Eigen::Vector3d> polygon_W;  ///< convex polygon vertices on the plane, either order
+  /// Only says where a start foot stands (the executor's stance soles: the sensors rarely
+  /// see under the feet): it holds that foot, but is no solid terrain that would cut the
+  /// regions below it. On a stair tread the sole overhangs the nose by a centimetre or two,
+  /// and as terrain above it cut the tread below to less than a sole's length.
+  bool start_sole = false;
 };
 
 /// A foot pose on the ground: sole centre position and yaw.
