@@ -90,6 +90,16 @@ TEST(RegionMargins, WithoutAnEdgeMarginPolygonsAreExact) {
   EXPECT_NEAR(e.x_hi, 0.5, 1e-12);
 }
 
+// The live service's margins (config/footstep_planner.yaml: obstacle 2 cm) with the given
+// edge margin, and time enough to prove each plan.
+PlannerParams live_params(double edge_margin_m) {
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.edge_margin_m = edge_margin_m;
+  params.timeout_s = 5.0;
+  return params;
+}
+
 // The rectangle x0..x1 × y0..y1 on the plane z = c + cx x + cy y.
 RegionInput sloped(int id, double x0, double x1, double y0, double y1, double c, double cx, double cy) {
   RegionInput r;
@@ -120,10 +130,7 @@ TEST(RegionMargins, NoFootStandsWhereRegionsOfDifferentTiltOverlapAtACrease) {
   // and each segmented half leaks past it (the left one to y = -0.067, the right one to
   // +0.103), claiming the other's face on its own plane. A valley (a ramp down onto a flat
   // pallet) is the same problem with the other sign.
-  PlannerParams params;
-  params.obstacle_margin_m = 0.02;
-  params.edge_margin_m = 0.04;
-  params.timeout_s = 5.0;
+  PlannerParams params = live_params(0.04);
   const double t = std::tan(8.0 * M_PI / 180.0);
   Problem problem;
   problem.regions = {sloped(0, 2.75, 4.0, -0.067, 1.19, 0.45, 0.0, -t), sloped(1, 2.70, 4.1, -1.2, 0.103, 0.45, 0.0, t)};
@@ -154,10 +161,7 @@ TEST(RegionMargins, ARampMeetsAFlatPalletAtTheCreaseLine) {
   // The DRC exit from a live sweep: the 15° ramp down meets the flat exit pallet (z 0.20) at
   // x = 6.38; the ramp's region reaches to 6.44, the pallet's back to 6.25. The robot at the
   // ramp's foot must still reach the pallet in one step.
-  PlannerParams params;
-  params.obstacle_margin_m = 0.02;
-  params.edge_margin_m = 0.04;
-  params.timeout_s = 5.0;
+  PlannerParams params = live_params(0.04);
   const double t = std::tan(15.0 * M_PI / 180.0);
   Problem problem;
   problem.regions = {sloped(0, 5.23, 6.44, -1.2, 1.2, 0.2 + t * 6.38, -t, 0.0), sloped(1, 6.25, 7.6, -1.2, 1.2, 0.2, 0.0, 0.0)};
@@ -186,10 +190,7 @@ TEST(RegionMargins, ATopOnlyPartlyAboveARegionBlocksItWhereItIsAbove) {
   // 13 cm above the ramp's end and whose outer side lies level with it. The pallet is
   // neither wholly above the ramp nor a crease (their heights differ by more than 5 cm
   // there), yet the ramp must end where the pallet stands on it.
-  PlannerParams params;
-  params.obstacle_margin_m = 0.02;
-  params.edge_margin_m = 0.03;
-  params.timeout_s = 5.0;
+  PlannerParams params = live_params(0.03);
   const double pitch = std::tan(10.0 * M_PI / 180.0), roll = std::tan(8.0 * M_PI / 180.0);
   Problem problem;
   problem.regions = {sloped(0, 1.63, 2.848, -1.19, 1.19, 0.146 - 1.6 * pitch, pitch, 0.0),
@@ -225,10 +226,7 @@ TEST(RegionMargins, NoFootGoesUnderTheLeaningSideOfATiltedBlock) {
   // z 0.381, 10 cm above row 9. A toe planned 2 cm behind the segmented edge stood under it
   // and the swing hit it (two stereo lab walks fell so). The block beside it (y -0.4..0)
   // falls toward row 9 and has no such overhang.
-  PlannerParams params;
-  params.obstacle_margin_m = 0.02;
-  params.edge_margin_m = 0.03;
-  params.timeout_s = 5.0;
+  PlannerParams params = live_params(0.03);
   const double t = std::tan(15.0 * M_PI / 180.0);
   Problem problem;
   problem.regions = {box_top(0, 4.083, 4.63, -0.78, 0.78, 0.28),
@@ -285,10 +283,7 @@ TEST(RegionMargins, TheStanceSolesDoNotCutTheTreadBelow) {
   // (x 4.427-4.689). The executor's stance soles (each foot grown by 1 cm) stand 17 cm above
   // that tread and reach over its back edge: as terrain above they cut it to 24.2 cm, no
   // sole fitted, and the robot stepped in place until a toe crept off the nose.
-  PlannerParams params;
-  params.obstacle_margin_m = 0.02;
-  params.edge_margin_m = 0.03;
-  params.timeout_s = 5.0;
+  PlannerParams params = live_params(0.03);
   auto sole = [](int id, double x, double y, double z) { return box_top(id, x - 0.135, x + 0.135, y - 0.085, y + 0.085, z); };
   Problem problem;
   problem.regions = {box_top(0, 4.427, 4.689, -0.593, 0.592, 0.15), box_top(1, 4.129, 4.390, -0.593, 0.592, 0.32),

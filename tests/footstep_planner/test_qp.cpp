@@ -92,15 +92,21 @@ void chain(BandedQp& qp, int k, double limit) {
   if (k >= 0) qp.add_constraint(form({{k, 1.0}}, -limit), 100);
 }
 
+// The unconstrained chain solved, its final iterate saved for a child to start from.
+void solve_parent(BandedQp* parent, QpIterate* iterate) {
+  chain(*parent, -1, 0.0);
+  ASSERT_EQ(parent->solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  parent->save_iterate(iterate);
+}
+
 }  // namespace
 
 TEST(BandedQp, WarmStartFromTheParentReachesTheChildsOptimumSooner) {
   const double inf = std::numeric_limits<double>::infinity();
   BandedQp parent;
-  chain(parent, -1, 0.0);
-  ASSERT_EQ(parent.solve(inf), QpResult::kOptimal);
   QpIterate iterate;
-  parent.save_iterate(&iterate);
+  solve_parent(&parent, &iterate);
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
   ASSERT_EQ(iterate.tags.size(), 10u);
   const std::vector<double> start = parent.solution();
 
@@ -121,10 +127,9 @@ TEST(BandedQp, WarmStartFromTheParentReachesTheChildsOptimumSooner) {
 TEST(BandedQp, WarmStartKeepsInfeasibilityAndCutoffSound) {
   const double inf = std::numeric_limits<double>::infinity();
   BandedQp parent;
-  chain(parent, -1, 0.0);
-  ASSERT_EQ(parent.solve(inf), QpResult::kOptimal);
   QpIterate iterate;
-  parent.save_iterate(&iterate);
+  solve_parent(&parent, &iterate);
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
   // x_3 <= -1 with x_3 >= 0 added: infeasible whatever the start.
   BandedQp child;
   chain(child, 3, -1.0);
