@@ -43,7 +43,7 @@ TEST(FusionConfig, TheStereoOverlayPitchesTheCameraFurtherDown) {
     return std::asin(-(c.X_PH * c.X_HC).linear().col(2).z()) * 180.0 / M_PI;
   };
   EXPECT_NEAR(depression_deg(lidar), 40.0, 1e-6);
-  EXPECT_NEAR(depression_deg(stereo), 55.0, 1e-6);
+  EXPECT_NEAR(depression_deg(stereo), 65.0, 1e-6);
   EXPECT_THROW(ff::apply_sensor_config("/nonexistent/multisense.yaml", &stereo), foothold::ConfigError);
 }
 

@@ -1,6 +1,6 @@
 // The fused surface at the ridge of the DRC course's 15 deg ramp-down pallet (issue 11): the
-// robot walks the flat top toward the ridge with the head pitched 55 deg down, as in
-// `./foothold demo --stereo`, on multisense-sim's stereo (all its error models) through
+// robot walks the flat top toward the ridge with the head pitched 55 deg down, as
+// `./foothold demo --stereo` did until session 7 (65 deg since), on multisense-sim's stereo (all its error models) through
 // stereo-filter's speckle filter, and the whole-volume cloud (the STEREO_FUSED_CLOUD the stack
 // segments) is compared with the course's boxes.
 //
@@ -61,7 +61,7 @@ Walk walk_to_ridge(double x0, double x1, double step_m, int frames_per_stance, i
   const ft::World world(ft::load_course(FOOTHOLD_SOURCE_DIR "/config/terrain/drc_finals_like.yaml"));
   fm::SimOptions sim =
       fm::SimOptions::from_config(foothold::Config::load(FOOTHOLD_SOURCE_DIR "/config/multisense_sim.yaml"));
-  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);  // the stereo-mode neck
+  sim.robot.X_PH.linear() = foothold::rotation_from_rpy(0.0, 55.0 * M_PI / 180.0, 0.0);  // the stereo-mode neck until session 7
   fm::StereoSimulator stereo(world, sim.stereo, 7);
   ff::PinholeCamera camera;
   camera.width = sim.stereo.width, camera.height = sim.stereo.height;

@@ -1,5 +1,6 @@
 // The fused treads of the stairs course's descending flight (issue 11): the robot walks the
-// landing toward the first step down with the 55 deg stereo-mode neck, as in
+// landing toward the first step down with the 55 deg neck the stereo mode used until
+// session 7 (config/walking/multisense_stereo.yaml now has 65 deg) in
 // `./foothold demo --stereo --terrain config/terrain/stairs.yaml`, on multisense-sim's stereo
 // (all its error models) through stereo-filter's speckle filter, and each tread top of the
 // whole-volume cloud (the STEREO_FUSED_CLOUD the stack segments) is compared with the part of
@@ -86,7 +87,7 @@ void keep_near_the_treads(const std::vector<Eigen::Vector3f>& points_W, std::vec
   }
 }
 
-// The stairs course, the simulator with the stereo-mode neck (55 deg), its left camera as
+// The stairs course, the simulator with the stereo-mode neck of sessions 5-6 (55 deg), its left camera as
 // fusion models it, and a fusion with the default options.
 fm::SimOptions stereo_mode_sim() {
   fm::SimOptions sim =

@@ -274,7 +274,7 @@ TEST(LidarFilterConfig, TheStereoOverlayPitchesOnlyTheNeck) {
   const double pitch_deg =
       std::acos(std::clamp((own.X_BH.linear().transpose() * stereo.X_BH.linear()).trace() * 0.5 - 0.5, -1.0, 1.0)) *
       180.0 / M_PI;
-  EXPECT_NEAR(pitch_deg, 15.0, 1e-6) << "the overlay turns the head by 15 deg more";
+  EXPECT_NEAR(pitch_deg, 25.0, 1e-6) << "the overlay turns the head by 25 deg more (65 deg)";
   EXPECT_TRUE(stereo.X_BH.translation().isApprox(own.X_BH.translation(), 1e-12));
   EXPECT_TRUE(stereo.X_HP.isApprox(own.X_HP, 1e-12)) << "head.head_to_pre_spindle was reset";
   EXPECT_TRUE(stereo.X_SL.isApprox(own.X_SL, 1e-12)) << "head.spindle_to_laser was reset";
