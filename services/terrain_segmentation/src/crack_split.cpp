@@ -1,4 +1,5 @@
 #include "foothold/terrain_segmentation/crack_split.hpp"
+#include "foothold/terrain_segmentation/polygon_fitting.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -63,8 +64,6 @@ class XyGrid {
   std::vector<uint32_t> start_, order_;
 };
 
-using Polygon2 = std::vector<Eigen::Vector2f>;
-
 bool inside(const Polygon2& poly, const Eigen::Vector2f& p) {
   for (std::size_t i = 0; i < poly.size(); ++i) {
     const Eigen::Vector2f e = poly[(i + 1) % poly.size()] - poly[i];
@@ -85,16 +84,6 @@ Polygon2 clip(const Polygon2& poly, const Eigen::Vector2f& a, float b) {
     if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) out.push_back(p + (q - p) * (fp / (fp - fq)));
   }
   return out;
-}
-
-double area(const Polygon2& poly) {
-  double a2 = 0.0;
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const Eigen::Vector2f& p = poly[i];
-    const Eigen::Vector2f& q = poly[(i + 1) % poly.size()];
-    a2 += static_cast<double>(p.x()) * q.y() - static_cast<double>(q.x()) * p.y();
-  }
-  return 0.5 * a2;
 }
 
 struct Crack {
@@ -220,7 +209,7 @@ int split(const Polygon2& piece, std::vector<Eigen::Vector2f> holes, const std::
     if (!at_hi && piece_hi - gap_hi >= kMinSide_m) above = clip(piece, -v, -std::max(crack.hi + margin, gap_hi));
     int cuts = 1;
     for (const Polygon2* side : {&below, &above}) {
-      if (side->size() < 3 || area(*side) < min_area_m2) continue;
+      if (side->size() < 3 || signed_area(*side) < min_area_m2) continue;
       std::vector<Eigen::Vector2f> side_holes;
       for (const Eigen::Vector2f& h : rest)
         if (inside(*side, h)) side_holes.push_back(h);
@@ -256,7 +245,7 @@ int split_pieces_at_cracks(const std::vector<Eigen::Vector3f>& points_A, const C
         lo = lo.cwiseMin(p.head<2>());
         hi = hi.cwiseMax(p.head<2>());
       }
-      if (area(piece) < 0) std::reverse(piece.begin(), piece.end());
+      if (signed_area(piece) < 0) std::reverse(piece.begin(), piece.end());
       holes.clear();
       tops.clear();
       grid.for_each_in(lo, hi, [&](const Eigen::Vector3f& p) {
