@@ -231,11 +231,12 @@ std::vector<double> overhangs(const Surface& top, const Surface& base, const std
   return out;
 }
 
-// Convex pieces of P \ (Q grown by margin_m, edge i by extra_m[i] more): each lies outside one of Q's edges (moved out
-// by the margin) and inside the edges taken before it. The edge whose outside keeps the
-// most of what is left goes first, so the pieces are as large as they can be: a stair tread
-// reaching a centimetre into the grown hull of the landing above stays one piece (taken in
-// polygon order, the landing's slanted edges cut it into slivers no foot fits on).
+// Convex pieces of P \ (Q grown by margin_m, edge i by extra_m[i] more): each lies outside
+// one of Q's edges (moved out by the margin) and inside the edges taken before it. The edge
+// whose outside keeps the most of what is left goes first, so the pieces are as large as
+// they can be: a stair tread reaching a centimetre into the grown hull of the landing above
+// stays one piece (taken in polygon order, the landing's slanted edges cut it into slivers
+// no foot fits on).
 std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vector2d>& p,
                                                    const std::vector<Eigen::Vector2d>& q, double margin_m,
                                                    const std::vector<double>& extra_m) {
@@ -264,10 +265,6 @@ std::vector<std::vector<Eigen::Vector2d>> subtract(const std::vector<Eigen::Vect
   }
   return pieces;
 }
-
-}  // namespace
-
-namespace {
 
 // A region that is a start foot's sole and little more: a rectangle along the foot's yaw
 // holding all four of its corners, at most 1.5 cm larger on every side (the executor sends
@@ -456,10 +453,10 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       }
       if (raised.size() < 3) continue;
       const std::vector<double> overhang = overhangs(top, base, raised);
+      std::vector<double> off;
+      const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, overhang, &off);
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
-        std::vector<double> off;
-        const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, overhang, &off);
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
