@@ -5,7 +5,7 @@ limits:                       # a plan step beyond these is rejected; measured f
   max_forward_m: 0.40         # step of the other foot in its heading frame. Between the
   max_backward_m: 0.25        # planner's comfortable limits and where atlas-sim falls.
   min_width_m: 0.14
-  max_width_m: 0.45
+  max_width_m: 0.48
   max_step_up_m: 0.28
   max_step_down_m: 0.28
   max_yaw_change_deg: 34

@@ -350,5 +350,39 @@ TEST(BridgeOptions, ShippedConfigAndErrors) {
   }
 }
 
+// The shipped limits nest: whatever the planner may plan (its own config, or the recovery
+// widths the executor asks for when standing stuck) the bridge passes, and whatever the
+// bridge passes atlas-sim can step without toppling. A lab walk stood stuck for 20 re-plans
+// because the recovery widths reached 0.48 m and the bridge rejected every plan above 0.45.
+TEST(BridgeOptions, ShippedLimitsNestBetweenPlannerAndRobot) {
+  const std::string dir = FOOTHOLD_SOURCE_DIR "/config/";
+  const StepLimits bridge = load_bridge_options(Config::load(dir + "atlas_bridge.yaml")).limits;
+  const Config planner = Config::load(dir + "footstep_planner.yaml");
+  const Config executor = Config::load(dir + "task_executor.yaml");
+  const Config sim = Config::load(dir + "atlas_sim.yaml");
+  const double planner_yaw = planner.get<double>("yaw_outward_rad", 0.0);
+  const double recovery_min = executor.get<double>("planning.recovery_min_step_width_m", 0.0);
+  const double recovery_max = executor.get<double>("planning.recovery_max_step_width_m", 1.0);
+
+  EXPECT_LE(planner.get<double>("max_forward_m", 1.0), bridge.max_forward_m);
+  EXPECT_LE(planner.get<double>("max_backward_m", 1.0), bridge.max_backward_m);
+  EXPECT_GE(planner.get<double>("min_width_m", 0.0), bridge.min_width_m);
+  EXPECT_LE(planner.get<double>("max_width_m", 1.0), bridge.max_width_m);
+  EXPECT_LE(planner.get<double>("max_step_up_m", 1.0), bridge.max_step_up_m);
+  EXPECT_LE(planner.get<double>("max_step_down_m", 1.0), bridge.max_step_down_m);
+  EXPECT_LE(planner_yaw, bridge.max_yaw_change_rad);
+  EXPECT_GE(recovery_min, bridge.min_width_m);
+  EXPECT_LE(recovery_max, bridge.max_width_m);
+  EXPECT_LE(executor.get<double>("planning.max_step_dz_m", 1.0), bridge.max_step_up_m);
+
+  EXPECT_LE(bridge.max_forward_m, sim.get<double>("reach.max_forward_m", 0.0));
+  EXPECT_LE(bridge.max_backward_m, sim.get<double>("reach.max_backward_m", 0.0));
+  EXPECT_GE(bridge.min_width_m, sim.get<double>("reach.min_width_m", 1.0));
+  EXPECT_LE(bridge.max_width_m, sim.get<double>("reach.max_width_m", 0.0));
+  EXPECT_LE(bridge.max_step_up_m, sim.get<double>("reach.max_step_up_m", 0.0));
+  EXPECT_LE(bridge.max_step_down_m, sim.get<double>("reach.max_step_down_m", 0.0));
+  EXPECT_LE(bridge.max_yaw_change_rad, sim.get<double>("reach.max_yaw_change_deg", 0.0) * M_PI / 180.0);
+}
+
 }  // namespace
 }  // namespace foothold::atlas_bridge

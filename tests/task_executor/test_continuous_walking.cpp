@@ -321,7 +321,7 @@ TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
     const auto& params = stack.plan_requests.back().params;
     const bool recovering = attempt >= 3;
     EXPECT_NEAR(params.min_step_width, recovering ? 0.16 : 0.18, 1e-6);
-    EXPECT_NEAR(params.max_step_width, recovering ? 0.48 : 0.38, 1e-6);
+    EXPECT_NEAR(params.max_step_width, recovering ? 0.47 : 0.38, 1e-6);
     stack.replies[stack.plan_requests.back().utime] = attempt < 5 ? no_plan : two_step_plan(0.0, false);
     tick(task, stack);
   }

@@ -35,7 +35,7 @@ struct StepLimits {
   double max_forward_m = 0.40;
   double max_backward_m = 0.25;
   double min_width_m = 0.14;           // lateral, towards the stepping foot's own side
-  double max_width_m = 0.45;
+  double max_width_m = 0.48;
   double max_step_up_m = 0.28;
   double max_step_down_m = 0.28;
   double max_yaw_change_rad = 0.60;

@@ -40,7 +40,7 @@ struct PlanningOptions {
   // reach than the comfortable nominal limits (atlas-sim: 0.10 to 0.50 m). A plan that
   // leaves one foot 0.34 m ahead beside a crack can have no next step within 0.18-0.38 m.
   double recovery_min_step_width_m = 0.16;  // soles 0.15 m wide: 1 cm apart side by side
-  double recovery_max_step_width_m = 0.48;
+  double recovery_max_step_width_m = 0.47;
   double nom_forward_step_m = 0.25;
   double max_forward_step_m = 0.35;
   double nom_upward_step_m = 0.25;
