@@ -72,6 +72,30 @@ TEST(CrackSplit, APieceOverTwoBlocksSplitsAtTheCrackBetweenThem) {
     for (const auto& p : piece) EXPECT_NEAR(p.z(), kTop, 1e-5f) << "a cut vertex left the plane";
 }
 
+// What a walk's sweep shows of a 4 cm crack: the upper centimetres of both walls lie
+// within the top's noise band and scatter up to 1.5 cm into the crack along slanted beams,
+// and a few returns land in the middle. 2 cm stay open: still a crack.
+TEST(CrackSplit, ACrackNarrowedByScatterAndStraysStillSplits) {
+  std::vector<Eigen::Vector3f> points;
+  add_top(0.0f, 0.40f, -0.40f, 0.0f, &points);
+  add_top(0.44f, 0.84f, -0.40f, 0.0f, &points);
+  add_wall(0.44f, -0.40f, 0.0f, &points);
+  for (float y = -0.40f; y <= 1e-4f; y += 0.01f) {
+    points.emplace_back(0.405f, y, kTop - 0.02f);  // the near edge's scatter
+    points.emplace_back(0.41f, y, kTop - 0.02f);
+    points.emplace_back(0.435f, y, kTop - 0.01f);  // the far wall's top centimetres
+  }
+  points.emplace_back(0.42f, -0.30f, kTop - 0.01f);  // strays
+  points.emplace_back(0.423f, -0.12f, kTop);
+  std::vector<PlanarRegion> regions = {region_over(0.0f, 0.84f, -0.40f, 0.0f)};
+  EXPECT_EQ(split_pieces_at_cracks(points, enabled(), 0.005, &regions), 1);
+  ASSERT_EQ(regions[0].convex_pieces.size(), 2u);
+  for (const auto& piece : regions[0].convex_pieces) {
+    const Extent e = x_extent(piece);
+    EXPECT_TRUE(e.x_hi <= 0.411f || e.x_lo >= 0.434f) << "a piece reaches into the crack: " << e.x_lo << ".." << e.x_hi;
+  }
+}
+
 TEST(CrackSplit, APieceReachingOverACrackAtItsEdgeLosesTheOverhang) {
   // The region's outline runs 2 cm past its block's end over the crack.
   std::vector<Eigen::Vector3f> points;

@@ -181,20 +181,31 @@ int split(const Polygon2& piece, std::vector<Eigen::Vector2f> holes, const std::
     top_offsets.push_back(piece_hi);
     std::sort(top_offsets.begin(), top_offsets.end());
     const float reach = static_cast<float>(options.line_tolerance_m);
+    // A few stray returns inside the crack (a far-wall point just below the edge, 5 mm out
+    // along a slanted beam) must not hide it: a stretch may hold up to kMaxStrays points
+    // where the piece's own density would put at least ten times as many.
+    constexpr std::size_t kMaxStrays = 4;
+    constexpr float kStrayFraction = 0.1f;
+    const float tops_per_m = static_cast<float>(top_offsets.size() - 2) / std::max(piece_hi - piece_lo, 1e-3f);
     float gap_lo = crack.lo, gap_hi = crack.lo;
-    for (std::size_t k = 1; k < top_offsets.size(); ++k) {
-      const float a = top_offsets[k - 1], b = top_offsets[k];
-      if (b - a > gap_hi - gap_lo && b >= crack.lo - reach && a <= crack.hi + reach) {
-        gap_lo = a;
-        gap_hi = b;
+    for (std::size_t i = 0; i + 1 < top_offsets.size(); ++i) {
+      for (std::size_t strays = 0; strays <= kMaxStrays && i + strays + 1 < top_offsets.size(); ++strays) {
+        const float a = top_offsets[i], b = top_offsets[i + strays + 1];
+        if (static_cast<float>(strays) > kStrayFraction * tops_per_m * (b - a)) break;
+        if (b - a > gap_hi - gap_lo && b >= crack.lo - reach && a <= crack.hi + reach) {
+          gap_lo = a;
+          gap_hi = b;
+        }
       }
     }
-    // A crack runs a good way along the piece and is at least a tenth of the sole wide
-    // (2.5 cm; the DRC pallets' 1 cm seams stay bridged); a piece hanging 1.5 cm or more
-    // over one loses that part. A thin line of holes with top up to the edge is the block's
+    // A crack runs a good way along the piece and leaves at least 1.5 cm without top: the
+    // top's edge and the far wall's upper centimetres both scatter into a 4 cm crack, so it
+    // measures 1.8-3.2 cm in a walk's sweep, while the DRC pallets' 1 cm seams measure at
+    // most their width and stay bridged. A piece hanging 1.5 cm or more over one loses that
+    // part. A thin line of holes with top up to the edge is the block's
     // own side seen at a grazing angle (a stair riser under the nose), which must not shave
     // the tread.
-    constexpr float kMinLength_m = 0.10f, kMinCrack_m = 0.025f, kMinOverhang_m = 0.015f, kMinSide_m = 0.05f;
+    constexpr float kMinLength_m = 0.10f, kMinCrack_m = 0.015f, kMinOverhang_m = 0.015f, kMinSide_m = 0.05f;
     const bool at_lo = gap_lo <= piece_lo, at_hi = gap_hi >= piece_hi;
     const float gap = gap_hi - gap_lo;
     const bool cut = along_hi - along_lo >= kMinLength_m && !(at_lo && at_hi) &&
@@ -255,7 +266,7 @@ int split_pieces_at_cracks(const std::vector<Eigen::Vector3f>& points_A, const C
         if (!inside(piece, xy)) return;
         (below_m >= options.min_depth_m ? holes : tops).push_back(xy);
       });
-        if (holes.size() < options.min_points) {
+      if (holes.size() < options.min_points) {
         pieces.push_back(piece3);
         continue;
       }
