@@ -124,6 +124,81 @@ TEST(Planning, StanceSolesBecomeRegionsExactlyUnderTheFeet) {
   EXPECT_NEAR(iris[1].seed_pose.translation.z, 0.2, 1e-6);
 }
 
+// A lab walk stepped its left foot in place ten times; each time the planner moved it to the
+// edge of its sole region (the sole plus 1 cm) toward the nominal stance width, 7 cm in all,
+// until it stood half on the next block. Anchored, the regions stay where the foot first
+// landed: a foot that used up the slack gets no more.
+TEST(Planning, StanceSolesAnchoredWhereTheFootLandedDoNotCreep) {
+  PlanningOptions options;
+  const double hw = 0.5 * options.foot_width_m;
+  Stance stance;
+  stance.left_W = make_isometry(4.67, 0.53, 0.47, 0, 0, -0.3);
+  stance.right_W = make_isometry(4.70, 0.18, 0.46, 0, 0, -0.3);
+  SoleAnchors anchors;
+  anchors.regions(stance, 0.0, options);
+  const Eigen::Isometry3d anchor_W = stance.left_W;
+  // Landed again 8 mm to the right (the sole frame's -y), turned 0.3 degrees: inside its region.
+  stance.left_W = anchor_W * make_isometry(0.0, -0.008, 0.0, 0, 0, 0.005);
+  const auto anchored = anchors.regions(stance, 0.0, options);
+  const auto free = stance_iris_regions(stance, 0.0, options);
+  ASSERT_EQ(anchored.size(), 2u);
+  auto world = [&](double u, double v) {
+    const Eigen::Vector3d p = anchor_W * Eigen::Vector3d(u, v, 0.0);
+    return Eigen::Vector3d(p.x(), p.y(), 0.0);
+  };
+  // The anchor's region ends 1 cm past its sole; the free region 8 mm further on.
+  EXPECT_TRUE(satisfies(anchored[0], world(0.0, -hw - 0.008)));
+  EXPECT_FALSE(satisfies(anchored[0], world(0.0, -hw - 0.012)));
+  EXPECT_TRUE(satisfies(free[0], world(0.0, -hw - 0.015)));
+  // It still holds the foot where it stands.
+  for (const double u : {-0.125, 0.125})
+    for (const double v : {-hw, hw}) {
+      const Eigen::Vector3d p = stance.left_W * Eigen::Vector3d(u, v, 0.0);
+      EXPECT_TRUE(satisfies(anchored[0], Eigen::Vector3d(p.x(), p.y(), 0.0))) << u << " " << v;
+    }
+  // The right foot did not move: its region is the whole sole region.
+  const Eigen::Vector3d right_edge = stance.right_W * Eigen::Vector3d(0.0, -hw - 0.009, 0.0);
+  EXPECT_TRUE(satisfies(anchored[1], Eigen::Vector3d(right_edge.x(), right_edge.y(), 0.0)));
+
+  // A real step re-anchors: the region is the whole sole region around the new foothold.
+  stance.left_W = make_isometry(5.09, 0.29, 0.28, 0, 0, 0.0);
+  const auto stepped = anchors.regions(stance, 0.0, options);
+  EXPECT_TRUE(satisfies(stepped[0], Eigen::Vector3d(5.09, 0.29 - hw - 0.009, 0.0)));
+  EXPECT_TRUE(satisfies(stepped[0], Eigen::Vector3d(5.09, 0.29 + hw + 0.009, 0.0)));
+}
+
+// Steps in place re-land on a foothold already remembered: the memory keeps the region the
+// foot was first planned onto, not the in-place step's sole region.
+TEST(Planning, FootholdMemoryKeepsTheFootholdUnderInPlaceSteps) {
+  auto plan_with = [](const Eigen::Isometry3d& X_WF, bool right, const drc::iris_region_t& region) {
+    drc::footstep_plan_t plan{};
+    drc::footstep_t step{};
+    step.pos = to_position_3d(X_WF);
+    step.is_right_foot = right;
+    plan.footsteps = {step};
+    plan.num_steps = 1;
+    plan.iris_regions = {region};
+    plan.num_iris_regions = 1;
+    plan.iris_region_assignments = {0};
+    return plan;
+  };
+  PlanningOptions options;
+  const auto block = make_iris_regions(list_of({square_region(3, 0.8, -0.2, 1.2, 0.4, 0.14)}), 0.0, options);
+  ASSERT_EQ(block.size(), 1u);
+  Stance stance;
+  stance.left_W = make_isometry(0.75, 0.13, 0.0, 0, 0, 0);
+  stance.right_W = make_isometry(0.75, -0.13, 0.0, 0, 0, 0);
+  FootholdMemory memory;
+  memory.on_commit(plan_with(make_isometry(1.0, 0.13, 0.14, 0, 0, 0), false, block[0]), stance);
+  stance.left_W = make_isometry(1.0, 0.13, 0.14, 0, 0, 0);
+  const auto sole = stance_iris_regions(stance, 0.0, options);
+  memory.on_commit(plan_with(make_isometry(1.0, 0.122, 0.14, 0, 0, 0), false, sole[0]), stance);
+  stance.left_W = make_isometry(1.0, 0.122, 0.14, 0, 0, 0);
+  const auto held = memory.under(stance);
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_EQ(held[0].lin_con.b, block[0].lin_con.b) << "the in-place step's sole region replaced the block";
+}
+
 TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {
   const Eigen::Isometry3d stance = make_isometry(0, 0, 0.1, 0, 0, 0);
   const Eigen::Isometry3d far = carrot_goal(stance, {3.0, 3.0}, 1.0);

@@ -157,7 +157,7 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
                   "no walkable region among " + std::to_string(regions.n_regions) + " segmented");
     return;
   }
-  for (auto& sole : stance_iris_regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
+  for (auto& sole : soles_.regions(event_.expected, yaw_of(goal_W.linear()), planning_)) {
     iris.push_back(std::move(sole));
   }
   for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));

@@ -175,36 +175,118 @@ std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_
   return out;
 }
 
+namespace {
+
+// A stance sole region is the sole plus this much: a region exactly the size of a foot has
+// no room for a foot centre, and the planner (rightly) drops such regions.
+constexpr double kSoleSlack_m = 0.01;
+
+// A foot re-landing this close to where it stands steps in place: the same foothold.
+constexpr double kInPlace_m = 0.03;
+
+// Sole-frame bounds of a stance sole region (before the edge margin).
+struct SoleBox {
+  double lo_u, hi_u, lo_v, hi_v;
+};
+
+SoleBox full_sole_box(const PlanningOptions& options) {
+  const double hx = 0.5 * options.foot_length_m + kSoleSlack_m, hy = 0.5 * options.foot_width_m + kSoleSlack_m;
+  return {-hx, hx, -hy, hy};
+}
+
+void add_sole_region(const Eigen::Isometry3d& X_WF, const SoleBox& box, double heading_rad,
+                     const PlanningOptions& options, std::vector<drc::iris_region_t>* out) {
+  const Eigen::Vector3d n = X_WF.linear().col(2);
+  const double normal[3] = {n.x(), n.y(), n.z()};
+  std::vector<std::vector<float>> sole;
+  for (const auto& [u, v] : {std::pair{box.hi_u, box.lo_v}, {box.hi_u, box.hi_v}, {box.lo_u, box.hi_v}, {box.lo_u, box.lo_v}}) {
+    const Eigen::Vector3d p = X_WF * Eigen::Vector3d(u, v, 0.0);
+    sole.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  }
+  // Where the foot stands is known exactly: no edge margin for segmentation's uncertainty.
+  PlanningOptions exact = options;
+  exact.edge_margin_m = 0.0;
+  add_region(sole, normal, -n.dot(X_WF.translation()), heading_rad, exact, false, out);
+}
+
+// True when the point p_F (sole frame of the foot) lies in the sole region of `anchor_F`
+// (the anchor's pose in that same frame), within tol_m.
+bool in_anchor_region(const Eigen::Isometry3d& anchor_F, const Eigen::Vector2d& p_F, const SoleBox& full,
+                      double tol_m = 1e-6) {
+  const Eigen::Vector3d a = anchor_F.inverse() * Eigen::Vector3d(p_F.x(), p_F.y(), 0.0);
+  return a.x() >= full.lo_u - tol_m && a.x() <= full.hi_u + tol_m && a.y() >= full.lo_v - tol_m &&
+         a.y() <= full.hi_v + tol_m;
+}
+
+// The sole box of the foot at X_WF shrunk, side by side, until its corners lie in the
+// anchor's sole region; nothing when that leaves less than the sole itself.
+std::optional<SoleBox> clip_to_anchor(const Eigen::Isometry3d& X_WF, const Eigen::Isometry3d& anchor_W,
+                                      const PlanningOptions& options) {
+  const SoleBox full = full_sole_box(options);
+  const Eigen::Isometry3d anchor_F = X_WF.inverse() * anchor_W;
+  if (std::abs(anchor_F.translation().z()) > 0.02) return std::nullopt;  // another foothold
+  SoleBox box = full;
+  // The anchor is at most a few degrees off: moving a side in by a corner's excess along
+  // the anchor's axes brings the corner inside within a few rounds.
+  for (int round = 0; round < 8; ++round) {
+    bool inside = true;
+    for (const double su : {-1.0, 1.0}) {
+      for (const double sv : {-1.0, 1.0}) {
+        const Eigen::Vector2d corner(su < 0 ? box.lo_u : box.hi_u, sv < 0 ? box.lo_v : box.hi_v);
+        const Eigen::Vector3d a = anchor_F.inverse() * Eigen::Vector3d(corner.x(), corner.y(), 0.0);
+        const double over_u = std::max(a.x() - full.hi_u, full.lo_u - a.x());
+        const double over_v = std::max(a.y() - full.hi_v, full.lo_v - a.y());
+        if (over_u <= 0 && over_v <= 0) continue;
+        inside = false;
+        constexpr double kStep_m = 1e-4;
+        if (over_u > 0) (su < 0 ? box.lo_u : box.hi_u) -= su * (over_u + kStep_m);
+        if (over_v > 0) (sv < 0 ? box.lo_v : box.hi_v) -= sv * (over_v + kStep_m);
+      }
+    }
+    if (inside) break;
+  }
+  const double hl = 0.5 * options.foot_length_m, hw = 0.5 * options.foot_width_m;
+  if (box.lo_u > -hl || box.hi_u < hl || box.lo_v > -hw || box.hi_v < hw) return std::nullopt;
+  for (const double u : {box.lo_u, box.hi_u})
+    for (const double v : {box.lo_v, box.hi_v})
+      if (!in_anchor_region(anchor_F, {u, v}, full, 1e-3)) return std::nullopt;
+  return box;
+}
+
+}  // namespace
+
 std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
                                                     const PlanningOptions& options) {
   std::vector<drc::iris_region_t> out;
-  for (const Eigen::Isometry3d* X_WF : {&stance.left_W, &stance.right_W}) {
-    const Eigen::Vector3d n = X_WF->linear().col(2);
-    const double normal[3] = {n.x(), n.y(), n.z()};
-    // Grown by the edge margin, so that after it the region is the sole itself, plus 1 cm:
-    // a region exactly the size of a foot has no room for a foot centre, and the planner
-    // (rightly) drops such regions.
-    constexpr double kSlack_m = 0.01;
-    const double hx = 0.5 * options.foot_length_m + options.edge_margin_m + kSlack_m;
-    const double hy = 0.5 * options.foot_width_m + options.edge_margin_m + kSlack_m;
-    std::vector<std::vector<float>> sole;
-    for (const auto& [u, v] : {std::pair{hx, -hy}, {hx, hy}, {-hx, hy}, {-hx, -hy}}) {
-      const Eigen::Vector3d p = *X_WF * Eigen::Vector3d(u, v, 0.0);
-      sole.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  for (const Eigen::Isometry3d* X_WF : {&stance.left_W, &stance.right_W})
+    add_sole_region(*X_WF, full_sole_box(options), heading_rad, options, &out);
+  return out;
+}
+
+std::vector<drc::iris_region_t> SoleAnchors::regions(const Stance& stance, double heading_rad,
+                                                     const PlanningOptions& options) {
+  std::vector<drc::iris_region_t> out;
+  for (const bool right : {false, true}) {
+    const Eigen::Isometry3d& X_WF = right ? stance.right_W : stance.left_W;
+    std::optional<Eigen::Isometry3d>& anchor_W = right ? right_W_ : left_W_;
+    std::optional<SoleBox> box;
+    if (anchor_W) box = clip_to_anchor(X_WF, *anchor_W, options);
+    if (!box) {  // a new foothold (or the first stance): it anchors here
+      anchor_W = X_WF;
+      box = full_sole_box(options);
     }
-    add_region(sole, normal, -n.dot(X_WF->translation()), heading_rad, options, false, &out);
+    add_sole_region(X_WF, *box, heading_rad, options, &out);
   }
   return out;
 }
 
 std::vector<const FootholdMemory::Held*> FootholdMemory::matching(const Stance& stance) const {
-  constexpr double kTolerance_m = 0.03;
   std::vector<const Held*> out;
   for (const bool right : {false, true}) {
     const Eigen::Vector3d foot = (right ? stance.right_W : stance.left_W).translation();
     // The latest placement wins: held_ is in commit order.
     for (auto it = held_.rbegin(); it != held_.rend(); ++it) {
-      if (it->right == right && (it->p_W - foot).norm() <= kTolerance_m) {
+      if (it->right == right && (it->p_W - foot).norm() <= kInPlace_m) {
         out.push_back(&*it);
         break;
       }
@@ -221,8 +303,9 @@ void FootholdMemory::on_commit(const drc::footstep_plan_t& plan, const Stance& s
     const int k = plan.iris_region_assignments[i];
     if (k < 0 || k >= static_cast<int>(plan.iris_regions.size())) continue;
     const drc::footstep_t& f = plan.footsteps[i];
-    next.push_back({f.is_right_foot != 0, Eigen::Vector3d(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z),
-                    plan.iris_regions[k]});
+    const Eigen::Vector3d p_W(f.pos.translation.x, f.pos.translation.y, f.pos.translation.z);
+    if (((f.is_right_foot ? stance.right_W : stance.left_W).translation() - p_W).norm() <= kInPlace_m) continue;
+    next.push_back({f.is_right_foot != 0, p_W, plan.iris_regions[k]});
   }
   held_ = std::move(next);
 }

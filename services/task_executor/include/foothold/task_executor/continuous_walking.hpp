@@ -78,6 +78,7 @@ class ContinuousWalkTask : public Task {
   int64_t plan_request_utime_ = 0;
   foothold::replan_latency_t record_{};
   FootholdMemory footholds_;
+  SoleAnchors soles_;
   // The plan the robot is walking (the last committed) and which of its steps lifts off next.
   std::vector<drc::footstep_t> queued_;
   std::size_t queued_next_ = 0;

@@ -11,6 +11,7 @@
 #include <foothold/planar_region_list_t.hpp>
 
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "foothold/task_executor/stack.hpp"
@@ -67,6 +68,21 @@ std::vector<drc::iris_region_t> make_iris_regions(const foothold::planar_region_
 std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double heading_rad,
                                                     const PlanningOptions& options);
 
+/// The stance soles anchored where each foot first landed on its foothold. Stepping in place
+/// re-lands a foot anywhere in its sole region (the sole plus 1 cm), and the nominal stance
+/// width pulls it the same way every time: on a fast lab walk a left foot crept 7 cm across
+/// its tilted block in ten in-place steps, onto the next block, and swung into it. Each
+/// region here is that foot's sole region clipped to the one of its first landing, so
+/// in-place steps cannot add up; a foot that lands outside its anchor's region re-anchors.
+class SoleAnchors {
+ public:
+  /// As stance_iris_regions, each sole region within its anchor's. Always holds the feet.
+  std::vector<drc::iris_region_t> regions(const Stance& stance, double heading_rad, const PlanningOptions& options);
+
+ private:
+  std::optional<Eigen::Isometry3d> left_W_, right_W_;
+};
+
 /// The regions the feet stand on, from the plans that placed them. The sensors rarely see
 /// the ground around the robot's own feet (the legs hide it: a stair tread under a foot comes
 /// out as slivers too small for the other foot), but the snapshot that planned each foothold
@@ -74,7 +90,9 @@ std::vector<drc::iris_region_t> stance_iris_regions(const Stance& stance, double
 class FootholdMemory {
  public:
   /// Keeps what is under `stance` (the stance the plan starts from) and adds each step of a
-  /// committed plan with the iris region it was assigned to.
+  /// committed plan with the iris region it was assigned to, except steps in place (within
+  /// 3 cm of that foot in `stance`): the foothold they re-land on is already remembered, and
+  /// remembering their sole regions would let repeated in-place steps creep.
   void on_commit(const drc::footstep_plan_t& plan, const Stance& stance);
   /// The remembered regions of the footholds `stance` stands on: a remembered step of the
   /// same foot within 3 cm of it.
