@@ -188,6 +188,14 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
     finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: " + reply.status.message);
     return;
   }
+  // Steps that only re-land the feet where they stand go nowhere: committed, they are
+  // re-planned into more of the same at every lift-off (a fast lab walk shuffled 30 s on a
+  // tilted block). Not committed, the robot comes to a stand, where re-plans get a still
+  // sensor and, after a few failures, the recovery step widths.
+  if (steps_in_place_only(reply.plan, event_.expected)) {
+    finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: every step is in place (" + reply.status.message + ")");
+    return;
+  }
   const int first_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
   const std::string problem = check_plan(reply.plan, event_.expected, first_right, planning_);
   if (!problem.empty()) {

@@ -316,6 +316,17 @@ std::vector<drc::iris_region_t> FootholdMemory::under(const Stance& stance) cons
   return out;
 }
 
+bool steps_in_place_only(const drc::footstep_plan_t& plan, const Stance& stance) {
+  constexpr double kInPlaceYaw_rad = 0.1;
+  for (const drc::footstep_t& step : plan.footsteps) {
+    const Eigen::Isometry3d X_WS = to_isometry(step.pos);
+    const Eigen::Isometry3d& X_WF = step.is_right_foot ? stance.right_W : stance.left_W;
+    if ((X_WS.translation() - X_WF.translation()).norm() > kInPlace_m) return false;
+    if (std::abs(wrap_angle(yaw_of(X_WS.linear()) - yaw_of(X_WF.linear()))) > kInPlaceYaw_rad) return false;
+  }
+  return true;
+}
+
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
                               double distance_m) {
   const Eigen::Vector2d here = stance_W.translation().head<2>();

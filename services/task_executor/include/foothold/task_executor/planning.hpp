@@ -108,6 +108,10 @@ class FootholdMemory {
   std::vector<Held> held_;
 };
 
+/// True when every step of `plan` lands its foot within 3 cm and 0.1 rad of where that foot
+/// stands in `stance`: a plan that takes the robot nowhere.
+bool steps_in_place_only(const drc::footstep_plan_t& plan, const Stance& stance);
+
 /// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
 /// itself when closer), facing along that direction; z from the stance.
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,
