@@ -299,45 +299,46 @@ TEST(ContinuousWalking, SteppingInPlaceEndsTheWalkWhenItMakesNoProgress) {
   }
 }
 
-// A plan that only re-lands the feet where they stand is not committed: standing, it counts
+// A plan whose stance ends where the robot stands (steps in place, the last one 3.6 cm on:
+// a fast lab walk shuffled on a tilted block that way) is not committed: standing, it counts
 // as a failed re-plan, so the recovery widths come after a few of them.
-TEST(ContinuousWalking, PlansThatOnlyStepInPlaceAreNotCommitted) {
+TEST(ContinuousWalking, PlansThatGoNowhereAreNotCommitted) {
   FakeStack stack;
   WalkingOptions walking;
   walking.recovery_after_failures = 2;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, walking);
   task.start(stack);
   stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  PlanReply in_place{};
-  in_place.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
-  in_place.status.message = "goal not reached";
+  PlanReply shuffle{};
+  shuffle.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
+  shuffle.status.message = "goal not reached";
   for (int i = 0; i < 4; ++i) {
     const bool right = i % 2 == 0;
     drc::footstep_t s{};
-    s.pos = to_position_3d(make_isometry(0.01 * (i % 2), right ? -0.13 : 0.125, 0, 0, 0, 0.02));
+    s.pos = to_position_3d(make_isometry(i == 3 ? 0.036 : 0.01 * (i % 2), right ? -0.13 : 0.125, 0, 0, 0, 0.02));
     s.is_right_foot = right;
-    in_place.plan.footsteps.push_back(s);
+    shuffle.plan.footsteps.push_back(s);
   }
-  in_place.plan.num_steps = 4;
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    SCOPED_TRACE(attempt);
-    tick(task, stack, attempt == 0 ? 1 : 60);
+  shuffle.plan.num_steps = 4;
+  auto answer = [&](const PlanReply& reply, int wait_ticks) {
+    tick(task, stack, wait_ticks);
     stack.regions_by_id[stack.segmentation_requests] = flat_ground();
     tick(task, stack);
+    stack.replies[stack.plan_requests.back().utime] = reply;
+    tick(task, stack);
+  };
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    SCOPED_TRACE(attempt);
+    answer(shuffle, attempt == 0 ? 1 : 60);
     ASSERT_EQ(stack.plan_requests.size(), static_cast<size_t>(attempt + 1));
     EXPECT_NEAR(stack.plan_requests.back().params.max_step_width, attempt >= 2 ? 0.47 : 0.38, 1e-6);
-    stack.replies[stack.plan_requests.back().utime] = in_place;
-    tick(task, stack);
-    EXPECT_TRUE(stack.committed.empty()) << "a plan of steps in place was committed";
+    EXPECT_TRUE(stack.committed.empty()) << "a plan going nowhere was committed";
   }
-  // One step that goes somewhere is a plan.
-  tick(task, stack, 60);
-  stack.regions_by_id[stack.segmentation_requests] = flat_ground();
-  tick(task, stack);
-  PlanReply turn = in_place;
-  turn.plan.footsteps[3].pos = to_position_3d(make_isometry(0.0, 0.13, 0, 0, 0, 0.3));
-  stack.replies[stack.plan_requests.back().utime] = turn;
-  tick(task, stack);
+  // Turning on the spot goes somewhere.
+  PlanReply turn = shuffle;
+  for (int i = 2; i < 4; ++i)
+    turn.plan.footsteps[i].pos = to_position_3d(make_isometry(0.0, i == 2 ? -0.13 : 0.13, 0, 0, 0, 0.3));
+  answer(turn, 60);
   EXPECT_EQ(stack.committed.size(), 1u);
 }
 

@@ -199,6 +199,30 @@ TEST(Planning, FootholdMemoryKeepsTheFootholdUnderInPlaceSteps) {
   EXPECT_EQ(held[0].lin_con.b, block[0].lin_con.b) << "the in-place step's sole region replaced the block";
 }
 
+TEST(Planning, APlanGoesNowhereUnlessItNearsTheGoalTurnsOrArrives) {
+  Stance stance;
+  stance.left_W = make_isometry(1.0, 0.13, 0, 0, 0, 0);
+  stance.right_W = make_isometry(1.0, -0.13, 0, 0, 0, 0);
+  auto plan_to = [](double left_x, double right_x, double yaw) {
+    drc::footstep_plan_t plan{};
+    for (const bool right : {true, false}) {
+      drc::footstep_t s{};
+      s.pos = to_position_3d(make_isometry(right ? right_x : left_x, right ? -0.13 : 0.13, 0, 0, 0, yaw));
+      s.is_right_foot = right;
+      plan.footsteps.push_back(s);
+    }
+    plan.num_steps = 2;
+    return plan;
+  };
+  const Eigen::Vector2d goal(3.0, 0.0);
+  EXPECT_TRUE(goes_nowhere(plan_to(1.0, 1.02, 0.0), stance, goal, 0.05, 0.3));   // 1 cm on
+  EXPECT_FALSE(goes_nowhere(plan_to(1.25, 1.0, 0.0), stance, goal, 0.05, 0.3));  // a step: 12.5 cm
+  EXPECT_TRUE(goes_nowhere(plan_to(0.8, 0.8, 0.0), stance, goal, 0.05, 0.3));    // back
+  EXPECT_FALSE(goes_nowhere(plan_to(1.0, 1.0, 0.3), stance, goal, 0.05, 0.3));   // a turn
+  // 4 cm closer, but within the goal's tolerance: it arrives.
+  EXPECT_FALSE(goes_nowhere(plan_to(1.04, 1.04, 0.0), stance, {1.32, 0.0}, 0.05, 0.3));
+}
+
 TEST(Planning, CarrotGoalIsOneMetreAheadOrTheGoal) {
   const Eigen::Isometry3d stance = make_isometry(0, 0, 0.1, 0, 0, 0);
   const Eigen::Isometry3d far = carrot_goal(stance, {3.0, 3.0}, 1.0);

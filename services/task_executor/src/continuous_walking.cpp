@@ -188,12 +188,15 @@ void ContinuousWalkTask::on_plan(Stack& stack, const PlanReply& reply) {
     finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: " + reply.status.message);
     return;
   }
-  // Steps that only re-land the feet where they stand go nowhere: committed, they are
-  // re-planned into more of the same at every lift-off (a fast lab walk shuffled 30 s on a
-  // tilted block). Not committed, the robot comes to a stand, where re-plans get a still
-  // sensor and, after a few failures, the recovery step widths.
-  if (steps_in_place_only(reply.plan, event_.expected)) {
-    finish_replan(stack, Outcome::OUTCOME_NO_PLAN, "planner: every step is in place (" + reply.status.message + ")");
+  // A plan that ends where the robot stands (steps in place, a last step a few centimetres
+  // on) goes nowhere: committed, it is re-planned into more of the same at every lift-off,
+  // and its last step never comes (a fast lab walk shuffled 30 s on a tilted block). Not
+  // committed, the robot comes to a stand, where re-plans get a still sensor and, after a
+  // few failures, the recovery step widths.
+  if (goes_nowhere(reply.plan, event_.expected, goal_xy_, walking_.progress_m, goal_tolerance_m_)) {
+    char why[96];
+    std::snprintf(why, sizeof why, "planner: the plan goes nowhere (not %.2f m closer to the goal; ", walking_.progress_m);
+    finish_replan(stack, Outcome::OUTCOME_NO_PLAN, why + reply.status.message + ")");
     return;
   }
   const int first_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);

@@ -316,15 +316,16 @@ std::vector<drc::iris_region_t> FootholdMemory::under(const Stance& stance) cons
   return out;
 }
 
-bool steps_in_place_only(const drc::footstep_plan_t& plan, const Stance& stance) {
-  constexpr double kInPlaceYaw_rad = 0.1;
-  for (const drc::footstep_t& step : plan.footsteps) {
-    const Eigen::Isometry3d X_WS = to_isometry(step.pos);
-    const Eigen::Isometry3d& X_WF = step.is_right_foot ? stance.right_W : stance.left_W;
-    if ((X_WS.translation() - X_WF.translation()).norm() > kInPlace_m) return false;
-    if (std::abs(wrap_angle(yaw_of(X_WS.linear()) - yaw_of(X_WF.linear()))) > kInPlaceYaw_rad) return false;
-  }
-  return true;
+bool goes_nowhere(const drc::footstep_plan_t& plan, const Stance& stance, const Eigen::Vector2d& goal_xy,
+                 double progress_m, double goal_tolerance_m) {
+  constexpr double kTurn_rad = 0.2;
+  Stance after = stance;
+  for (const drc::footstep_t& step : plan.footsteps) (step.is_right_foot ? after.right_W : after.left_W) = to_isometry(step.pos);
+  const Eigen::Isometry3d X_W0 = stance.frame_W(), X_W1 = after.frame_W();
+  const double before_m = (X_W0.translation().head<2>() - goal_xy).norm();
+  const double after_m = (X_W1.translation().head<2>() - goal_xy).norm();
+  const double turn_rad = std::abs(wrap_angle(yaw_of(X_W1.linear()) - yaw_of(X_W0.linear())));
+  return before_m - after_m < progress_m && turn_rad <= kTurn_rad && after_m > goal_tolerance_m;
 }
 
 Eigen::Isometry3d carrot_goal(const Eigen::Isometry3d& stance_W, const Eigen::Vector2d& goal_xy,

@@ -108,9 +108,11 @@ class FootholdMemory {
   std::vector<Held> held_;
 };
 
-/// True when every step of `plan` lands its foot within 3 cm and 0.1 rad of where that foot
-/// stands in `stance`: a plan that takes the robot nowhere.
-bool steps_in_place_only(const drc::footstep_plan_t& plan, const Stance& stance);
+/// True when the stance `plan` ends in is less than `progress_m` closer to goal_xy than
+/// `stance`, turned at most 0.2 rad from it and not within goal_tolerance_m of the goal: a
+/// plan that takes the robot nowhere.
+bool goes_nowhere(const drc::footstep_plan_t& plan, const Stance& stance, const Eigen::Vector2d& goal_xy,
+                  double progress_m, double goal_tolerance_m);
 
 /// The navigation goal: `distance_m` from the stance toward the course goal (or the goal
 /// itself when closer), facing along that direction; z from the stance.
