@@ -439,3 +439,41 @@ TEST(Planner, StairsAndBlocksAreProvenWithinAnIterationBudget) {
     EXPECT_LE(plan.qp_iterations, 7 * plan.nodes) << c.what;
   }
 }
+
+TEST(Planner, SideStepAndStairsAreProvenWithinTighterNodeBudgets) {
+  // A plan cheaper than the incumbent ends within sqrt(slack / w_goal_yaw) of the goal yaw,
+  // and the yaw-change limits carry that back to every step (tighten_yaw_to_goal); the
+  // chord cuts that tie (c, s) to the yaw include the two directions farthest from the
+  // interval. Nodes to prove, before: side step 401, its warm re-plan after the first step
+  // 227, stairs up 3 128; now 144, 68 and 2 654. The optima are the ones before (side step
+  // 1.0825 in 7 steps, which Bonmin proved within 0.1 %, README; stairs 1.1091 in 9).
+  PlannerParams params = test_params();
+  params.timeout_s = 30.0;
+  const Problem side = scenes::flat(0.0, -0.5, 0.0);
+  const Plan plan = plan_footsteps(side, params);
+  expect_reaches_goal(side, params, plan);
+  ASSERT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
+  EXPECT_NEAR(plan.cost, 1.0825, 1.0825 * params.relative_gap);
+  EXPECT_EQ(plan.steps.size(), 7u);
+  EXPECT_LE(plan.nodes, 200);
+
+  Problem next = side;
+  const PlannedStep& first = plan.steps.front();
+  FootPose& moved = first.foot == Foot::kLeft ? next.start_left : next.start_right;
+  moved.p_W = first.p_W;
+  moved.yaw_rad = first.rpy_rad.z();
+  const Plan replan = plan_footsteps(next, params, &plan.steps);
+  expect_reaches_goal(next, params, replan);
+  ASSERT_EQ(replan.status, PlanStatus::kOptimal) << replan.message;
+  // Taking the first step costs it; the rest of the plan is still the optimum.
+  EXPECT_NEAR(replan.cost, 0.9248, 0.9248 * params.relative_gap);
+  EXPECT_LE(replan.nodes, 110);
+
+  const Problem stairs = scenes::stairs(4, 0.15, false);
+  const Plan up = plan_footsteps(stairs, params);
+  expect_reaches_goal(stairs, params, up);
+  ASSERT_EQ(up.status, PlanStatus::kOptimal) << up.message;
+  EXPECT_NEAR(up.cost, 1.1091, 1.1091 * params.relative_gap);
+  EXPECT_EQ(up.steps.size(), 9u);
+  EXPECT_LE(up.nodes, 2900);
+}

@@ -417,6 +417,7 @@ class Search {
         }
         intervals_[j] = {lo, hi};
       }
+      if (std::isfinite(prune_at) && !tighten_yaw_to_goal(sp, prune_at)) return false;
     }
     // The bound over region sequences first: a node it prunes costs no QP assembly.
     for (int j = 1, done = 0; j <= n; ++j) {
@@ -603,19 +604,25 @@ class Search {
         // true rotation, so c cos φ + s sin φ >= ℓ(θ) − e holds in every child. Without
         // these the relaxation shrinks (c, s) towards zero and the nominal stance offsets
         // with it, and the bound says almost nothing about the relative-displacement cost.
+        // Directions at the interval's ends and middle hold |(c, s)| up; the two farthest
+        // ones that keep the interval within ±π/2 (yhi − π/2, ylo + π/2) hold the angle of
+        // (c, s) to θ: 6 % fewer nodes on the bench, 14.5 % with the yaw intervals narrowed
+        // by the cutoff (with the narrowing alone, the three inner cuts of a narrower
+        // interval bounded some nodes lower than those of the wider one had).
         const double ylo = intervals_[j].first, yhi = intervals_[j].second, span = yhi - ylo;
-        if (span <= 0.5 * M_PI) {
-          for (int k = 0; k < 3; ++k) {
-            const double phi = ylo + 0.5 * span * k;
-            const double flo = std::cos(ylo - phi), fhi = std::cos(yhi - phi);
-            const double slope = span > 1e-9 ? (fhi - flo) / span : 0.0;
-            LinearForm f;
-            axpy(f, -std::cos(phi), sp, j, kC);
-            axpy(f, -std::sin(phi), sp, j, kS);
-            axpy(f, slope, sp, j, kYaw);
-            f.constant += flo - slope * ylo - e_ - (span > 1e-9 ? 0.0 : 1e-9);
-            qp.add_constraint(f, row_tag(j, 8, k));
-          }
+        const double phis[5] = {yhi - 0.5 * M_PI, ylo, 0.5 * (ylo + yhi), yhi, ylo + 0.5 * M_PI};
+        for (int k = 0; k < 5; ++k) {
+          const double phi = phis[k];
+          if (std::max(phi - ylo, yhi - phi) > 0.5 * M_PI + 1e-12) continue;  // cos(θ − φ) not concave there
+          if ((k == 0 && std::abs(phi - ylo) < 1e-6) || (k == 4 && std::abs(phi - yhi) < 1e-6)) continue;  // an end's cut
+          const double flo = std::cos(ylo - phi), fhi = std::cos(yhi - phi);
+          const double slope = span > 1e-9 ? (fhi - flo) / span : 0.0;
+          LinearForm f;
+          axpy(f, -std::cos(phi), sp, j, kC);
+          axpy(f, -std::sin(phi), sp, j, kS);
+          axpy(f, slope, sp, j, kYaw);
+          f.constant += flo - slope * ylo - e_ - (span > 1e-9 ? 0.0 : 1e-9);
+          qp.add_constraint(f, row_tag(j, 8, k));
         }
       }
 
@@ -781,6 +788,10 @@ class Search {
       lo += dmin;
       hi += dmax;
     }
+    // The node was built last: its intervals may be narrowed by the cutoff
+    // (tighten_yaw_to_goal), and a sector outside them holds no plan worth a QP.
+    lo = std::max(lo, intervals_[j].first);
+    hi = std::min(hi, intervals_[j].second);
     const Eigen::Vector2d p = position(v, j).head<2>();
     const double theta = yaw(v, j);
     scored_.clear();
@@ -845,6 +856,38 @@ class Search {
   struct Phys {
     LinearForm q[kNv];
   };
+
+  // Narrows the yaw intervals of the node being built (build(), after the forward pass) to
+  // the yaws a plan cheaper than `prune_at` can have. Every plan pays the step costs and
+  // the goal yaw terms w (θ − θ_goal)² of its last two feet, so with the slack
+  // prune_at − step costs those feet lie within sqrt(slack / w) of the goal yaw; the
+  // yaw-change limits carry that back to every earlier step. A plan outside the narrowed
+  // intervals costs at least prune_at, which no node below needs to beat, so the QP and
+  // the children (sectors outside are not enumerated) only lose plans that cannot matter,
+  // as the region-sequence bound drops regions past the cutoff. False when no yaw is left.
+  bool tighten_yaw_to_goal(const SubProblem& sp, double prune_at) {
+    const int n = sp.n;
+    const double w = params_.goal_weights[5];
+    const double slack = prune_at - params_.step_cost * n - (n == 1 ? fixed_goal_cost(sp) : 0.0);
+    if (slack <= 0.0) return false;
+    if (w <= 0.0) return true;
+    const double tol = std::sqrt(slack / w);
+    for (int j = std::max(1, n - 1); j <= n; ++j) {
+      intervals_[j].first = std::max(intervals_[j].first, goal_yaw_ - tol);
+      intervals_[j].second = std::min(intervals_[j].second, goal_yaw_ + tol);
+    }
+    // One backward pass makes the chain of intervals consistent (a further forward pass
+    // was measured to change no node on the bench).
+    for (int j = n - 1; j >= 1; --j) {
+      double dmin, dmax;
+      yaw_limits(foot_of(sp, j + 1), &dmin, &dmax);
+      intervals_[j].first = std::max(intervals_[j].first, intervals_[j + 1].first - dmax);
+      intervals_[j].second = std::min(intervals_[j].second, intervals_[j + 1].second - dmin);
+    }
+    for (int j = 1; j <= n; ++j)
+      if (intervals_[j].first > intervals_[j].second) return false;
+    return true;
+  }
 
   // A lower bound over every sequence of regions the steps may still use (one step between
   // consecutive regions: region_hops_ <= 1), each region standing for the height range of
