@@ -96,6 +96,22 @@ TEST(CrackSplit, ACrackNarrowedByScatterAndStraysStillSplits) {
   }
 }
 
+// Fused stereo rounds a riser's top corner: a centimetre of top at the edge, then 2 cm
+// where the fused surface dips 8 cm and more (the DRC peak seen from the ramp below). That
+// is the top's own edge, not a crack: trimming it shrank the peak as terrain above the
+// ramp, and a foot planned below it hit it.
+TEST(CrackSplit, ARisersBlurJustInsideATopsEdgeIsNoCrack) {
+  std::vector<Eigen::Vector3f> points;
+  add_top(0.0f, 0.01f, -0.40f, 0.0f, &points);
+  add_top(0.03f, 0.40f, -0.40f, 0.0f, &points);
+  for (float x = 0.012f; x <= 0.028f; x += 0.004f)  // the blurred corner, 9-20 cm down
+    for (float y = -0.40f; y <= 1e-4f; y += 0.01f) points.emplace_back(x, y, kTop - 0.09f - 4.0f * x);
+  std::vector<PlanarRegion> regions = {region_over(0.0f, 0.40f, -0.40f, 0.0f)};
+  EXPECT_EQ(split_pieces_at_cracks(points, enabled(), 0.005, &regions), 0);
+  ASSERT_EQ(regions[0].convex_pieces.size(), 1u);
+  EXPECT_NEAR(x_extent(regions[0].convex_pieces[0]).x_lo, 0.0f, 1e-6f);
+}
+
 TEST(CrackSplit, APieceReachingOverACrackAtItsEdgeLosesTheOverhang) {
   // The region's outline runs 2 cm past its block's end over the crack.
   std::vector<Eigen::Vector3f> points;

@@ -181,35 +181,48 @@ int split(const Polygon2& piece, std::vector<Eigen::Vector2f> holes, const std::
     top_offsets.push_back(piece_hi);
     std::sort(top_offsets.begin(), top_offsets.end());
     const float reach = static_cast<float>(options.line_tolerance_m);
-    // A few stray returns inside the crack (a far-wall point just below the edge, 5 mm out
-    // along a slanted beam) must not hide it: a stretch may hold up to kMaxStrays points
-    // where the piece's own density would put at least ten times as many.
-    constexpr std::size_t kMaxStrays = 4;
-    constexpr float kStrayFraction = 0.1f;
+    // The widest stretch without top by the band, allowing up to max_strays returns inside
+    // it where the piece's own density would put at least ten times as many; a stretch out
+    // to the piece's edge takes none.
     const float tops_per_m = static_cast<float>(top_offsets.size() - 2) / std::max(piece_hi - piece_lo, 1e-3f);
-    float gap_lo = crack.lo, gap_hi = crack.lo;
-    for (std::size_t i = 0; i + 1 < top_offsets.size(); ++i) {
-      for (std::size_t strays = 0; strays <= kMaxStrays && i + strays + 1 < top_offsets.size(); ++strays) {
-        const float a = top_offsets[i], b = top_offsets[i + strays + 1];
-        if (static_cast<float>(strays) > kStrayFraction * tops_per_m * (b - a)) break;
-        if (b - a > gap_hi - gap_lo && b >= crack.lo - reach && a <= crack.hi + reach) {
-          gap_lo = a;
-          gap_hi = b;
+    auto widest_gap = [&](std::size_t max_strays, float* lo, float* hi) {
+      constexpr float kStrayFraction = 0.1f;
+      *lo = *hi = crack.lo;
+      for (std::size_t i = 0; i + 1 < top_offsets.size(); ++i) {
+        for (std::size_t strays = 0; strays <= max_strays && i + strays + 1 < top_offsets.size(); ++strays) {
+          const bool to_edge = i == 0 || i + strays + 2 == top_offsets.size();
+          if (strays > 0 && to_edge) break;
+          const float a = top_offsets[i], b = top_offsets[i + strays + 1];
+          if (static_cast<float>(strays) > kStrayFraction * tops_per_m * (b - a)) break;
+          if (b - a > *hi - *lo && b >= crack.lo - reach && a <= crack.hi + reach) {
+            *lo = a;
+            *hi = b;
+          }
         }
       }
-    }
-    // A crack runs a good way along the piece and leaves at least 1.5 cm without top: the
-    // top's edge and the far wall's upper centimetres both scatter into a 4 cm crack, so it
-    // measures 1.8-3.2 cm in a walk's sweep, while the DRC pallets' 1 cm seams measure at
-    // most their width and stay bridged. A piece hanging 1.5 cm or more over one loses that
-    // part. A thin line of holes with top up to the edge is the block's
-    // own side seen at a grazing angle (a stair riser under the nose), which must not shave
-    // the tread.
-    constexpr float kMinLength_m = 0.10f, kMinCrack_m = 0.015f, kMinOverhang_m = 0.015f, kMinSide_m = 0.05f;
+    };
+    // A crack runs a good way along the piece. Between two tops at least 5 cm wide it leaves
+    // 1.5 cm or more without top, a few strays aside (kMaxStrays): the top's edge and the
+    // far wall's upper centimetres both scatter into a 4 cm crack, which measured 1.1-2.8 cm
+    // without the strays and 1.8-3.2 cm with them in a walk's sweep, while the DRC pallets'
+    // 1 cm seams measure at most their width. Nearer a piece's edge it must leave 2.5 cm
+    // clear: there fused stereo blurs a riser into the top (the DRC peak's top lost its
+    // rear 2.7 cm at 1.5 cm, and a foot planned below it hit it). A piece hanging 1.5 cm
+    // or more over one at its edge loses that part. A thin line of holes with top up to
+    // the edge is the block's own side seen at a grazing angle (a stair riser under the
+    // nose), which must not shave the tread.
+    constexpr std::size_t kMaxStrays = 4;
+    constexpr float kMinLength_m = 0.10f, kMinCrack_m = 0.015f, kMinEdgeCrack_m = 0.025f, kMinOverhang_m = 0.015f,
+                    kMinSide_m = 0.05f;
+    float gap_lo, gap_hi;
+    widest_gap(kMaxStrays, &gap_lo, &gap_hi);
+    const bool between_tops = gap_lo - piece_lo >= kMinSide_m && piece_hi - gap_hi >= kMinSide_m;
+    if (!between_tops || gap_hi - gap_lo < kMinCrack_m) widest_gap(0, &gap_lo, &gap_hi);
     const bool at_lo = gap_lo <= piece_lo, at_hi = gap_hi >= piece_hi;
     const float gap = gap_hi - gap_lo;
-    const bool cut = along_hi - along_lo >= kMinLength_m && !(at_lo && at_hi) &&
-                     gap >= (at_lo || at_hi ? kMinOverhang_m : kMinCrack_m);
+    const bool wide_sides = gap_lo - piece_lo >= kMinSide_m && piece_hi - gap_hi >= kMinSide_m;
+    const float needed = at_lo || at_hi ? kMinOverhang_m : wide_sides ? kMinCrack_m : kMinEdgeCrack_m;
+    const bool cut = along_hi - along_lo >= kMinLength_m && !(at_lo && at_hi) && gap >= needed;
     if (!cut) {
       holes = std::move(rest);
       continue;
