@@ -43,3 +43,14 @@ target_compile_definitions(terrain-segmentation-bench PRIVATE ${PCL_DEFINITIONS}
   FOOTHOLD_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 target_link_libraries(terrain-segmentation-bench PRIVATE foothold_terrain_segmentation_io
   foothold_common_pcl ${PCL_LIBRARIES})
+
+# Regions against a course's true geometry (coverage of block tops, bleed onto neighbours):
+# the metric, and a program that segments simulated or recorded sweeps and prints it.
+if(TARGET foothold_multisense_sim)
+  add_library(foothold_terrain_segmentation_truth truth/truth_metric.cpp)
+  target_include_directories(foothold_terrain_segmentation_truth PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/truth")
+  target_link_libraries(foothold_terrain_segmentation_truth PUBLIC foothold_terrain_segmentation_io
+    foothold_multisense_sim foothold_common_terrain)
+  add_executable(terrain-segmentation-truth truth/truth_bench.cpp)
+  target_link_libraries(terrain-segmentation-truth PRIVATE foothold_terrain_segmentation_truth foothold_common_cloud)
+endif()

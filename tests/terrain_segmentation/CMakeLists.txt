@@ -45,3 +45,12 @@ foothold_add_gtest(test_crack_split
   SOURCES test_crack_split.cpp
   LIBS foothold_terrain_segmentation
   TIMEOUT 60)
+
+# The lab course's rows 10-12 against the true tops (coverage and bleed): needs the truth
+# metric (services/terrain_segmentation/truth, built with multisense_sim).
+if(TARGET foothold_terrain_segmentation_truth)
+  foothold_add_gtest(test_junction_truth
+    SOURCES test_junction_truth.cpp
+    LIBS foothold_terrain_segmentation_truth
+    TIMEOUT 60)
+endif()

@@ -91,6 +91,7 @@ SegmentationOptions options_from_config(const Config& config) {
   r.angle(s + "grow.max_angle_deg", &o.grow.max_angle_deg);
   r.positive(s + "grow.min_points", &o.grow.min_points);
   r.flag(s + "grow.absorb_fragments", &o.grow.absorb_fragments);
+  r.flag(s + "grow.smooth_normals", &o.grow.smooth_normals);
   r.non_negative(s + "grow.fragment_centroid_distance_m", &o.grow.fragment_centroid_distance_m);
   r.flag(s + "grow.split_creases", &o.grow.split_creases);
   r.angle(s + "grow.min_crease_angle_deg", &o.grow.min_crease_angle_deg);

@@ -361,6 +361,25 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
                              &eligible);
   }
   const std::vector<uint32_t> seeds = seeds_by_residual(residual_m, eligible);
+  // Grow::smooth_normals: a point's own normal carries the LIDAR's noise, its
+  // neighbourhood's mean a fifth of it.
+  std::vector<Eigen::Vector3f> smoothed;
+  if (options_.smooth_normals) {
+    smoothed.resize(n);
+    const uint8_t* is_eligible = eligible.data();
+    parallel_for(n, threads_, 4096, [&](std::size_t begin, std::size_t end, int) {
+      for (std::size_t i = begin; i < end; ++i) {
+        if (!is_eligible[i]) continue;
+        Eigen::Vector3f sum = normals[i];
+        const uint32_t* ids = neighbors.of(i);
+        for (int j = 0; j < neighbors.size_of(i); ++j) {
+          if (is_eligible[ids[j]]) sum += normals[ids[j]];
+        }
+        smoothed[i] = sum.normalized();
+      }
+    });
+  }
+  const std::vector<Eigen::Vector3f>& grow_normal = options_.smooth_normals ? smoothed : normals;
 
   // closed: not eligible, or taken by the region being grown, a kept one or
   // (absorb_fragments) a fragment waiting to be absorbed (one byte to test per candidate).
@@ -409,7 +428,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     estimator.reset();
     estimator.add(points[seed]);
     Plane plane;
-    plane.normal = normals[seed];
+    plane.normal = grow_normal[seed];
     plane.d = -plane.normal.dot(points[seed]);
     members.clear();
     members.push_back(seed);
@@ -432,7 +451,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
       for (int j = 0; j < num_open; ++j) {  // nearest first
         const uint32_t candidate = open[j];
         if (std::abs(plane.distance(points[candidate])) >= max_distance) continue;
-        if (normals[candidate].dot(plane.normal) < min_cos) continue;
+        if (grow_normal[candidate].dot(plane.normal) < min_cos) continue;
         closed[candidate] = 1;
         members.push_back(candidate);
         estimator.add(points[candidate]);

@@ -113,6 +113,18 @@ struct SegmentationOptions {
     /// rms / sqrt(neighbours + 1)) from its final plane: the surface there is not the
     /// region's, as in a strip over a crease that the line cut did not see. 0 disables.
     double release_centroid_distance_m = 0.006;
+    /// Growing's normal test (and a seed's first plane) takes the mean normal of a point's
+    /// eligible neighbourhood, not its own. The LIDAR's 1 cm range noise puts a point's own
+    /// normal 4 to 6 deg off per axis on a flat top, with a heavy tail: growing turned many
+    /// of a top's points away (row 11 of the lab course in fragments tilted 3 to 8 deg, or
+    /// not at all), while where a block rolled 15 deg meets a flat top at the same height
+    /// enough flat points passed eps_a against the rolled plane, within eps_d of it along the
+    /// edge, for that region to run along the flat top. The mean of ~25 normals has a fifth
+    /// of the noise. Off by default: the mean also blurs creases (with the walking overlay the
+    /// simulated DRC peak's pieces then reach 4.6 cm past its 8 deg ridge, 3.6 cm together with
+    /// normals.inlier_m 0.02, where 1.5 cm is the limit). With normals.inlier_m 0.02 it is what
+    /// the lab course's LIDAR sweeps need (README, "Junctions").
+    bool smooth_normals = false;
     /// Before growing, a point at the foot of a steep face rising beside it (a stair riser,
     /// the side of a taller block) is left out: the centroid of its neighbours that have a
     /// normal lies more than this above the centroid of its eligible ones, along its normal.
