@@ -449,12 +449,17 @@ TEST(Planner, SideStepAndStairsAreProvenWithinTighterNodeBudgets) {
   // 1.0825 in 7 steps, which Bonmin proved within 0.1 %, README; stairs 1.1091 in 9).
   PlannerParams params = test_params();
   params.timeout_s = 30.0;
+  // Plans `problem`, which must end optimal at `cost`, and returns the plan.
+  auto proven = [&](const Problem& problem, double cost, const std::vector<PlannedStep>* previous) {
+    const Plan plan = plan_footsteps(problem, params, previous);
+    expect_reaches_goal(problem, params, plan);
+    EXPECT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
+    EXPECT_NEAR(plan.cost, cost, cost * params.relative_gap);
+    return plan;
+  };
   const Problem side = scenes::flat(0.0, -0.5, 0.0);
-  const Plan plan = plan_footsteps(side, params);
-  expect_reaches_goal(side, params, plan);
-  ASSERT_EQ(plan.status, PlanStatus::kOptimal) << plan.message;
-  EXPECT_NEAR(plan.cost, 1.0825, 1.0825 * params.relative_gap);
-  EXPECT_EQ(plan.steps.size(), 7u);
+  const Plan plan = proven(side, 1.0825, nullptr);
+  ASSERT_EQ(plan.steps.size(), 7u);
   EXPECT_LE(plan.nodes, 200);
 
   Problem next = side;
@@ -462,18 +467,10 @@ TEST(Planner, SideStepAndStairsAreProvenWithinTighterNodeBudgets) {
   FootPose& moved = first.foot == Foot::kLeft ? next.start_left : next.start_right;
   moved.p_W = first.p_W;
   moved.yaw_rad = first.rpy_rad.z();
-  const Plan replan = plan_footsteps(next, params, &plan.steps);
-  expect_reaches_goal(next, params, replan);
-  ASSERT_EQ(replan.status, PlanStatus::kOptimal) << replan.message;
   // Taking the first step costs it; the rest of the plan is still the optimum.
-  EXPECT_NEAR(replan.cost, 0.9248, 0.9248 * params.relative_gap);
-  EXPECT_LE(replan.nodes, 110);
+  EXPECT_LE(proven(next, 0.9248, &plan.steps).nodes, 110);
 
-  const Problem stairs = scenes::stairs(4, 0.15, false);
-  const Plan up = plan_footsteps(stairs, params);
-  expect_reaches_goal(stairs, params, up);
-  ASSERT_EQ(up.status, PlanStatus::kOptimal) << up.message;
-  EXPECT_NEAR(up.cost, 1.1091, 1.1091 * params.relative_gap);
+  const Plan up = proven(scenes::stairs(4, 0.15, false), 1.1091, nullptr);
   EXPECT_EQ(up.steps.size(), 9u);
   EXPECT_LE(up.nodes, 2900);
 }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "fake_stack.hpp"
 #include "foothold/common/geometry.hpp"
 #include "foothold/task_executor/continuous_walking.hpp"
@@ -39,6 +41,26 @@ PlanReply two_step_plan(double x, bool first_right) {
     reply.plan.footsteps.push_back(s);
   }
   reply.plan.num_steps = 2;
+  return reply;
+}
+
+// Walking options that plan with the recovery widths after `failures` failed re-plans.
+WalkingOptions recovering_after(int failures) {
+  WalkingOptions walking;
+  walking.recovery_after_failures = failures;
+  return walking;
+}
+
+// A walk to x = 3 started with the robot standing at 0.
+void start_standing(ContinuousWalkTask& task, FakeStack& stack) {
+  task.start(stack);
+  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
+}
+
+PlanReply infeasible(const std::string& message) {
+  PlanReply reply{};
+  reply.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
+  reply.status.message = message;
   return reply;
 }
 
@@ -304,14 +326,9 @@ TEST(ContinuousWalking, SteppingInPlaceEndsTheWalkWhenItMakesNoProgress) {
 // as a failed re-plan, so the recovery widths come after a few of them.
 TEST(ContinuousWalking, PlansThatGoNowhereAreNotCommitted) {
   FakeStack stack;
-  WalkingOptions walking;
-  walking.recovery_after_failures = 2;
-  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, walking);
-  task.start(stack);
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  PlanReply shuffle{};
-  shuffle.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
-  shuffle.status.message = "goal not reached";
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, recovering_after(2));
+  start_standing(task, stack);
+  PlanReply shuffle = infeasible("goal not reached");
   for (int i = 0; i < 4; ++i) {
     const bool right = i % 2 == 0;
     drc::footstep_t s{};
@@ -347,14 +364,9 @@ TEST(ContinuousWalking, PlansThatGoNowhereAreNotCommitted) {
 // requests ask for more of the legs' reach; a committed plan brings the nominal widths back.
 TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
   FakeStack stack;
-  WalkingOptions walking;
-  walking.recovery_after_failures = 3;
-  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, walking);
-  task.start(stack);
-  stack.event = StanceEvent{stack.now, stance_at(0.0), true, false, -1, 0.0};
-  PlanReply no_plan{};
-  no_plan.status.status = foothold::footstep_plan_status_t::STATUS_INFEASIBLE;
-  no_plan.status.message = "no plan reaches any region within the step limits";
+  ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, recovering_after(3));
+  start_standing(task, stack);
+  const PlanReply no_plan = infeasible("no plan reaches any region within the step limits");
   for (int attempt = 0; attempt < 6; ++attempt) {
     SCOPED_TRACE(attempt);
     tick(task, stack, attempt == 0 ? 1 : 60);  // standing: a retry every 0.5 s
