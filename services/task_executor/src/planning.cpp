@@ -184,7 +184,7 @@ constexpr double kSoleSlack_m = 0.01;
 // A foot re-landing this close to where it stands steps in place: the same foothold.
 constexpr double kInPlace_m = 0.03;
 
-// Sole-frame bounds of a stance sole region (before the edge margin).
+// Sole-frame bounds of a stance sole region.
 struct SoleBox {
   double lo_u, hi_u, lo_v, hi_v;
 };
@@ -209,11 +209,10 @@ void add_sole_region(const Eigen::Isometry3d& X_WF, const SoleBox& box, double h
   add_region(sole, normal, -n.dot(X_WF.translation()), heading_rad, exact, false, out);
 }
 
-// True when the point p_F (sole frame of the foot) lies in the sole region of `anchor_F`
-// (the anchor's pose in that same frame), within tol_m.
-bool in_anchor_region(const Eigen::Isometry3d& anchor_F, const Eigen::Vector2d& p_F, const SoleBox& full,
-                      double tol_m = 1e-6) {
-  const Eigen::Vector3d a = anchor_F.inverse() * Eigen::Vector3d(p_F.x(), p_F.y(), 0.0);
+// True when the point p_F (sole frame of the foot) lies in the sole region of the anchor,
+// X_AF being the foot's pose in the anchor's sole frame, within tol_m.
+bool in_anchor_region(const Eigen::Isometry3d& X_AF, const Eigen::Vector2d& p_F, const SoleBox& full, double tol_m) {
+  const Eigen::Vector3d a = X_AF * Eigen::Vector3d(p_F.x(), p_F.y(), 0.0);
   return a.x() >= full.lo_u - tol_m && a.x() <= full.hi_u + tol_m && a.y() >= full.lo_v - tol_m &&
          a.y() <= full.hi_v + tol_m;
 }
@@ -223,8 +222,8 @@ bool in_anchor_region(const Eigen::Isometry3d& anchor_F, const Eigen::Vector2d& 
 std::optional<SoleBox> clip_to_anchor(const Eigen::Isometry3d& X_WF, const Eigen::Isometry3d& anchor_W,
                                       const PlanningOptions& options) {
   const SoleBox full = full_sole_box(options);
-  const Eigen::Isometry3d anchor_F = X_WF.inverse() * anchor_W;
-  if (std::abs(anchor_F.translation().z()) > 0.02) return std::nullopt;  // another foothold
+  const Eigen::Isometry3d X_AF = anchor_W.inverse() * X_WF;
+  if (std::abs(X_AF.translation().z()) > 0.02) return std::nullopt;  // another foothold
   SoleBox box = full;
   // The anchor is at most a few degrees off: moving a side in by a corner's excess along
   // the anchor's axes brings the corner inside within a few rounds.
@@ -233,7 +232,7 @@ std::optional<SoleBox> clip_to_anchor(const Eigen::Isometry3d& X_WF, const Eigen
     for (const double su : {-1.0, 1.0}) {
       for (const double sv : {-1.0, 1.0}) {
         const Eigen::Vector2d corner(su < 0 ? box.lo_u : box.hi_u, sv < 0 ? box.lo_v : box.hi_v);
-        const Eigen::Vector3d a = anchor_F.inverse() * Eigen::Vector3d(corner.x(), corner.y(), 0.0);
+        const Eigen::Vector3d a = X_AF * Eigen::Vector3d(corner.x(), corner.y(), 0.0);
         const double over_u = std::max(a.x() - full.hi_u, full.lo_u - a.x());
         const double over_v = std::max(a.y() - full.hi_v, full.lo_v - a.y());
         if (over_u <= 0 && over_v <= 0) continue;
@@ -249,7 +248,7 @@ std::optional<SoleBox> clip_to_anchor(const Eigen::Isometry3d& X_WF, const Eigen
   if (box.lo_u > -hl || box.hi_u < hl || box.lo_v > -hw || box.hi_v < hw) return std::nullopt;
   for (const double u : {box.lo_u, box.hi_u})
     for (const double v : {box.lo_v, box.hi_v})
-      if (!in_anchor_region(anchor_F, {u, v}, full, 1e-3)) return std::nullopt;
+      if (!in_anchor_region(X_AF, {u, v}, full, 1e-3)) return std::nullopt;
   return box;
 }
 
