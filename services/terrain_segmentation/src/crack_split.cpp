@@ -215,13 +215,12 @@ int split(const Polygon2& piece, std::vector<Eigen::Vector2f> holes, const std::
     constexpr float kMinLength_m = 0.10f, kMinCrack_m = 0.015f, kMinEdgeCrack_m = 0.025f, kMinOverhang_m = 0.015f,
                     kMinSide_m = 0.05f;
     float gap_lo, gap_hi;
+    auto wide_sides = [&] { return gap_lo - piece_lo >= kMinSide_m && piece_hi - gap_hi >= kMinSide_m; };
     widest_gap(kMaxStrays, &gap_lo, &gap_hi);
-    const bool between_tops = gap_lo - piece_lo >= kMinSide_m && piece_hi - gap_hi >= kMinSide_m;
-    if (!between_tops || gap_hi - gap_lo < kMinCrack_m) widest_gap(0, &gap_lo, &gap_hi);
+    if (!wide_sides() || gap_hi - gap_lo < kMinCrack_m) widest_gap(0, &gap_lo, &gap_hi);
     const bool at_lo = gap_lo <= piece_lo, at_hi = gap_hi >= piece_hi;
     const float gap = gap_hi - gap_lo;
-    const bool wide_sides = gap_lo - piece_lo >= kMinSide_m && piece_hi - gap_hi >= kMinSide_m;
-    const float needed = at_lo || at_hi ? kMinOverhang_m : wide_sides ? kMinCrack_m : kMinEdgeCrack_m;
+    const float needed = at_lo || at_hi ? kMinOverhang_m : wide_sides() ? kMinCrack_m : kMinEdgeCrack_m;
     const bool cut = along_hi - along_lo >= kMinLength_m && !(at_lo && at_hi) && gap >= needed;
     if (!cut) {
       holes = std::move(rest);
