@@ -80,6 +80,54 @@ TEST(RegionMargins, ATreadBesideTheNextRiserKeepsRoomForTheFoot) {
   EXPECT_EQ(plan.steps.back().region_id, 1) << plan.message;
 }
 
+TEST(RegionMargins, TheObstacleMarginGrowsWhereThePieceHasRoom) {
+  // The walking config: 2 cm, up to 5 cm where the piece has room beyond a foot length,
+  // the far edge's 3 cm and half a centimetre of placement (28.5 cm in all). Three tops of
+  // one height, each with a taller stack standing behind it (fused-stereo-like: the stacks'
+  // segmented fronts at x = 1.0 + depth).
+  PlannerParams params;
+  params.obstacle_margin_m = 0.02;
+  params.obstacle_margin_wide_m = 0.05;
+  params.edge_margin_m = 0.03;
+  std::vector<RegionInput> input;
+  const double depths[] = {0.30, 0.32, 0.42};  // top to stack front
+  for (int k = 0; k < 3; ++k) {
+    const double y0 = -1.5 + 1.0 * k;
+    input.push_back(box_top(10 + k, 1.0, 1.0 + depths[k], y0, y0 + 0.8, 0.28));
+    input.push_back(box_top(20 + k, 1.0 + depths[k], 1.8, y0, y0 + 0.8, 0.42));
+  }
+  std::vector<std::string> notes;
+  const std::vector<Region> regions = preprocess_regions(input, params, &notes);
+  // A tread 30 cm to the riser leaves 28 cm past the 2 cm cut: nothing to give. At 32 cm,
+  // 1.5 cm more; at 42 cm the full 3 cm more.
+  const double expected_x_hi[] = {1.28, 1.32 - 0.02 - 0.015, 1.42 - 0.05};
+  // The front edge's margin still gives way after that: half of what the cut piece leaves
+  // beyond a foot and 1 cm of placement, at most 3 cm.
+  const double expected_x_lo[] = {1.01, 1.0125, 1.03};
+  int seen = 0;
+  for (const Region& r : regions) {
+    if (r.id < 10 || r.id > 12) continue;
+    ++seen;
+    EXPECT_NEAR(extent_of(r).x_hi, expected_x_hi[r.id - 10], 1e-9) << "top " << r.id;
+    EXPECT_NEAR(extent_of(r).x_lo, expected_x_lo[r.id - 10], 1e-9) << "top " << r.id;
+  }
+  EXPECT_EQ(seen, 3);
+  // The stacks' own far and side edges are outline edges: they keep the edge margin only.
+  for (const Region& r : regions) {
+    if (r.id >= 20) {
+      EXPECT_NEAR(extent_of(r).x_hi, 1.77, 1e-9);
+    }
+  }
+
+  // Off (the one-shot default), the 2 cm stand everywhere.
+  params.obstacle_margin_wide_m = 0.0;
+  for (const Region& r : preprocess_regions(input, params, &notes)) {
+    if (r.id == 12) {
+      EXPECT_NEAR(extent_of(r).x_hi, 1.40, 1e-9);
+    }
+  }
+}
+
 TEST(RegionMargins, WithoutAnEdgeMarginPolygonsAreExact) {
   PlannerParams params;  // one-shot defaults: edge_margin_m = 0
   std::vector<std::string> notes;

@@ -132,10 +132,11 @@ std::vector<Eigen::Vector2d> edge_normals(const std::vector<Eigen::Vector2d>& po
 // by the terrain above already keep obstacle_margin_m and stay. The margin gives way where
 // the piece is barely longer than a foot across that edge (a 30 cm stair tread under a
 // 25 cm sole): it never takes more than leaves kPlacement_m of room for the foot centre.
+constexpr double kPlacement_m = 0.005;
+
 std::vector<Eigen::Vector2d> with_edge_margin(const std::vector<Eigen::Vector2d>& piece,
                                               const std::vector<Eigen::Vector2d>& outline, const PlannerParams& params) {
   if (params.edge_margin_m <= 0.0) return piece;
-  constexpr double kPlacement_m = 0.005;
   std::vector<double> offsets, outline_offsets;
   const std::vector<Eigen::Vector2d> normals = edge_normals(piece, &offsets);
   const std::vector<Eigen::Vector2d> outline_normals = edge_normals(outline, &outline_offsets);
@@ -229,6 +230,29 @@ std::vector<double> overhangs(const Surface& top, const Surface& base, const std
     out[i] = lean * drop;
   }
   return out;
+}
+
+// What each edge of `raised` adds to obstacle_margin_m where it cuts `piece`: its overhang,
+// plus up to obstacle_margin_wide_m - obstacle_margin_m more where the piece leaves room for
+// it. Fused stereo rounds a block's top edges 2 to 4 cm inwards, so 2 cm let a toe land on
+// the block beside it (a fast lab walk fell with 1.9 % support, its toe 1 cm onto a stack
+// whose fused top began 3 cm inside); but a stair tread measured 28 cm has no 4 cm to give.
+// The extra takes only what is left once the cut at obstacle_margin_m, a foot length, the
+// far side's edge margin and kPlacement_m of room for the foot centre are taken.
+std::vector<double> obstacle_extras(const std::vector<Eigen::Vector2d>& piece, const std::vector<Eigen::Vector2d>& raised,
+                                    const std::vector<double>& overhang, const PlannerParams& params) {
+  std::vector<double> extra = overhang;
+  const double give = params.obstacle_margin_wide_m - params.obstacle_margin_m;
+  if (give <= 0.0) return extra;
+  std::vector<double> off;
+  const std::vector<Eigen::Vector2d> normals = grown_halfplanes(raised, params.obstacle_margin_m, overhang, &off);
+  const double needed = params.foot_length_m + params.edge_margin_m + kPlacement_m;
+  for (size_t e = 0; e < raised.size(); ++e) {
+    double reach = -1e300;
+    for (const auto& v : piece) reach = std::max(reach, normals[e].dot(v));
+    extra[e] += std::clamp(reach - off[e] - needed, 0.0, give);
+  }
+  return extra;
 }
 
 // Convex pieces of P \ (Q grown by margin_m, edge i by extra_m[i] more): each lies outside
@@ -453,17 +477,18 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
       }
       if (raised.size() < 3) continue;
       const std::vector<double> overhang = overhangs(top, base, raised);
-      std::vector<double> off;
-      const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, overhang, &off);
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
+        const std::vector<double> extra = obstacle_extras(piece, raised, overhang, params);
+        std::vector<double> off;
+        const auto normals = grown_halfplanes(raised, params.obstacle_margin_m, extra, &off);
         bool disjoint = false;
         for (size_t e = 0; e < normals.size() && !disjoint; ++e) {
           disjoint = true;
           for (const auto& v : piece) disjoint = disjoint && normals[e].dot(v) >= off[e] - 1e-9;
         }
         if (disjoint) next.push_back(piece);
-        else for (auto& sub : subtract(piece, raised, params.obstacle_margin_m, overhang)) next.push_back(std::move(sub));
+        else for (auto& sub : subtract(piece, raised, params.obstacle_margin_m, extra)) next.push_back(std::move(sub));
       }
       pieces = std::move(next);
     }

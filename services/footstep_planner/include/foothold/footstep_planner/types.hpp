@@ -102,6 +102,11 @@ struct PlannerParams {
   /// A lower region is kept this far (xy) from terrain standing on it: segmented polygons lie
   /// a few centimetres inside the true edges, and a foot beside a block must not touch it.
   double obstacle_margin_m = 0.06;
+  /// Where the lower piece leaves room beyond that cut (more than a foot length, the edge
+  /// margin and half a centimetre), the margin grows to this, by at most what the room
+  /// allows: fused stereo puts top edges up to 4 cm inside, while a stair tread has only its
+  /// 2 cm to give. At or below obstacle_margin_m it is off.
+  double obstacle_margin_wide_m = 0.0;
   /// Every region edge moves in this far once the terrain above is cut out (segmented edges
   /// are uncertain by a centimetre or two, and atlas-sim falls below 90 % support), less on
   /// pieces barely longer than the foot. 0 takes the polygons as exact (the IHMC sets).
