@@ -26,6 +26,12 @@ step_cost: 0.1                 # cost of each step taken (reward of a trimmed st
 max_slope_rad: 0.4363323129985824   # 25 deg: steeper faces make atlas-sim fall
 yaw_sector_rad: 0.39269908169872414 # width of one piecewise-linear sin/cos sector
 timeout_s: 0.15                # deadline per request (most walking plans are proven in under 65 ms)
+# The service: the task executor stamps each request with the moment its re-plan asked for
+# regions; a plan is due budget_s after that, so a slow segmentation shortens the planner's
+# deadline (never below min_timeout_s) and the re-plan stays within the 200 ms goal.
+request:
+  budget_s: 0.19
+  min_timeout_s: 0.05
 approach_unreachable_goal: true  # a goal proven out of reach is still approached (status infeasible, with steps)
 relative_gap: 0.001            # optimality gap at which a plan counts as optimal
 goal_tolerance_m: 0.1          # a goal on a region counts as reached within this (stance centre)

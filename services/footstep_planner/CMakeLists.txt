@@ -7,7 +7,8 @@ add_library(foothold_footstep_planner
   src/swing_profile.cpp
   src/io.cpp
   src/render.cpp
-  src/params_config.cpp)
+  src/params_config.cpp
+  src/request_budget.cpp)
 target_include_directories(foothold_footstep_planner PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(foothold_footstep_planner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(foothold_footstep_planner

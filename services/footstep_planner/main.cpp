@@ -51,8 +51,9 @@ foothold::footstep_plan_status_t status_message(const drc::footstep_plan_request
   return msg;
 }
 
-// Answers every request with a plan within params.timeout_s, warm-started from the last one.
-int serve(const PlannerParams& defaults, const SwingOptions& swing) {
+// Answers every request with a plan within params.timeout_s (less what the request's
+// budget has left), warm-started from the last one.
+int serve(const PlannerParams& defaults, const SwingOptions& swing, const RequestBudget& budget) {
   LcmNode node;
   std::vector<PlannedStep> last_steps;
   node.subscribe<drc::footstep_plan_request_t>(
@@ -60,12 +61,13 @@ int serve(const PlannerParams& defaults, const SwingOptions& swing) {
       [&](const drc::footstep_plan_request_t& request, const Received&) {
         PlannerParams params;
         const Problem problem = problem_from_request(request, defaults, &params);
+        params.timeout_s = request_timeout_s(request.utime, now_utime(), budget, params.timeout_s);
         const Plan plan = plan_footsteps(problem, params, last_steps.empty() ? nullptr : &last_steps);
         node.publish("FOOTSTEP_PLAN_RESPONSE", plan_to_message(request, problem, plan, swing));
         node.publish("FOOTSTEP_PLAN_STATUS", status_message(request, plan));
         if (!plan.steps.empty()) last_steps = plan.steps;
         log::info("request ", request.utime, ": ", status_name(plan.status), ", ", plan.steps.size(), " steps, ",
-                  plan.solve_ms, " ms", plan.message.empty() ? "" : ": ", plan.message);
+                  plan.solve_ms, " ms of ", params.timeout_s * 1e3, plan.message.empty() ? "" : ": ", plan.message);
       },
       SubscribeOptions{64u << 20, true});
   log::info("planning on FOOTSTEP_PLAN_REQUEST");
@@ -84,6 +86,7 @@ int main(int argc, char** argv) {
   try {
     PlannerParams params;
     SwingOptions swing;
+    RequestBudget budget;
     // The service reads config/footstep_planner.yaml unless told otherwise; one-shot runs use
     // the built-in Atlas defaults (the same values) unless --config is given.
     const bool one_shot = args.has("--regions") || args.has("--output") || args.has("--start") || args.has("--goal");
@@ -92,6 +95,7 @@ int main(int argc, char** argv) {
       const Config config = Config::load(config_file);
       params = params_from_config(config);
       swing = swing_options_from_config(config, params);
+      budget = request_budget_from_config(config);
     }
     params.max_steps = args.get_int("--max-steps", params.max_steps);
     params.timeout_s = args.get_double("--timeout-s", params.timeout_s);
@@ -99,7 +103,7 @@ int main(int argc, char** argv) {
     require(params.timeout_s > 0 && params.timeout_s <= 3600, "--timeout-s: expected 0 < T <= 3600");
     const std::string solver = args.get("--solver", "fast");
     require(solver == "fast" || solver == "bonmin", "--solver: expected fast or bonmin");
-    if (!one_shot) return serve(params, swing);
+    if (!one_shot) return serve(params, swing, budget);
     if (!args.has("--regions") || !args.has("--output")) {
       std::cerr << kUsage << "\n";
       return 2;

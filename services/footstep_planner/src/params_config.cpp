@@ -72,4 +72,13 @@ SwingOptions swing_options_from_config(const Config& c, const PlannerParams& par
   return o;
 }
 
+RequestBudget request_budget_from_config(const Config& c) {
+  RequestBudget b;
+  b.budget_s = c.get<double>("request.budget_s", b.budget_s);
+  b.min_timeout_s = c.get<double>("request.min_timeout_s", b.min_timeout_s);
+  if (!(b.budget_s >= 0.0) || b.budget_s > 60.0) c.fail("request.budget_s", "expected seconds in [0, 60]");
+  if (!(b.min_timeout_s > 0.0) || b.min_timeout_s > 60.0) c.fail("request.min_timeout_s", "expected seconds in (0, 60]");
+  return b;
+}
+
 }  // namespace foothold::footstep_planner

@@ -162,7 +162,9 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
   }
   for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
-  plan_request_utime_ = stack.now_utime();
+  // Stamped with the moment this re-plan asked for regions: the planner takes the time
+  // segmentation spent off its deadline (config/footstep_planner.yaml, request.budget_s).
+  plan_request_utime_ = record_.snapshot_utime;
   PlanningOptions options = planning_;
   if (event_.standing && walking_.recovery_after_failures > 0 &&
       consecutive_failures_ >= walking_.recovery_after_failures) {
