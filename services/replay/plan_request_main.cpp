@@ -9,7 +9,10 @@
 // before S seconds after the log's first event; --index the N-th request (0 = first);
 // without either, the last request. The newest LIDAR_SWEEP_CLOUD and STEREO_FUSED_CLOUD
 // before the request go to D/lidar_sweep.pcd and D/stereo_fused.pcd (world frame), the
-// clouds its regions can have come from, for terrain-segmentation's one-shot.
+// clouds its regions can have come from, for terrain-segmentation's one-shot; request.txt
+// gives that command with the service's stance and viewpoint (the MultiSense head of the
+// newest EST_ROBOT_STATE, service.sensor_in_pelvis_m of the walking segmentation config).
+#include <bot_core/robot_state_t.hpp>
 #include <drc/footstep_plan_request_t.hpp>
 #include <drc/footstep_plan_t.hpp>
 
@@ -25,6 +28,7 @@
 #include "foothold/common/args.hpp"
 #include "foothold/common/config.hpp"
 #include "foothold/common/eventlog.hpp"
+#include "foothold/common/geometry.hpp"
 #include "foothold/common/pointcloud.hpp"
 #include "foothold/common/validate.hpp"
 #include "foothold/footstep_planner/lcm_convert.hpp"
@@ -83,7 +87,7 @@ int main(int argc, char** argv) {
     std::optional<foothold::LogEvent> chosen;
     std::optional<drc::footstep_plan_t> response;
     // The newest clouds so far, and those the chosen request had.
-    std::optional<foothold::LogEvent> lidar, stereo, chosen_lidar, chosen_stereo;
+    std::optional<foothold::LogEvent> lidar, stereo, chosen_lidar, chosen_stereo, state, chosen_state;
     int64_t chosen_utime = 0;
     long chosen_index = -1;
     long seen = 0;
@@ -93,12 +97,15 @@ int main(int argc, char** argv) {
         lidar = event;
       } else if (event.channel == "STEREO_FUSED_CLOUD") {
         stereo = event;
+      } else if (event.channel == "EST_ROBOT_STATE") {
+        state = event;
       } else if (event.channel == "FOOTSTEP_PLAN_REQUEST") {
         const long this_index = seen++;
         if (index >= 0 ? this_index != index : seconds(event.timestamp, *first) > at_s) continue;
         chosen = event;
         chosen_lidar = lidar;
         chosen_stereo = stereo;
+        chosen_state = state;
         chosen_index = this_index;
         chosen_utime = event.decode<drc::footstep_plan_request_t>().utime;
         response.reset();
@@ -142,13 +149,42 @@ int main(int argc, char** argv) {
     goal << std::setprecision(9) << "{\"position\":" << xyz(problem.goal.p_W) << ",\"yaw\":" << problem.goal.yaw_rad
          << "}\n";
     write_file(dir / "goal.json", goal.str());
+    // terrain-segmentation's one-shot as the service ran it: cropped around the request's
+    // stance, polygons along the beams from the head.
+    std::ostringstream segment_args;
+    {
+      const fp::FootPose& l = problem.start_left;
+      const fp::FootPose& r = problem.start_right;
+      const Eigen::Vector3d mid = 0.5 * (l.p_W + r.p_W);
+      const double yaw = l.yaw_rad + 0.5 * foothold::wrap_angle(r.yaw_rad - l.yaw_rad);  // the executor's stance frame
+      segment_args << std::setprecision(6) << " --up 0,0,1 --stance " << mid.x() << ',' << mid.y() << ',' << mid.z() << ','
+                   << yaw;
+      // The walking overlay holds only what differs from the service's own config.
+      std::optional<Eigen::Vector3d> sensor_P;
+      for (const char* file : {"walking/terrain_segmentation.yaml", "terrain_segmentation.yaml"}) {
+        const foothold::Config seg = foothold::Config::load(foothold::config_path(file));
+        if (sensor_P || !seg.has("service.sensor_in_pelvis_m")) continue;
+        const std::vector<double> v = seg.get_vector("service.sensor_in_pelvis_m", 3);
+        sensor_P = Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+      if (chosen_state && sensor_P) {
+        const auto robot = chosen_state->decode<bot_core::robot_state_t>();
+        const Eigen::Quaterniond q(robot.pose.rotation.w, robot.pose.rotation.x, robot.pose.rotation.y, robot.pose.rotation.z);
+        const Eigen::Vector3d p(robot.pose.translation.x, robot.pose.translation.y, robot.pose.translation.z);
+        const Eigen::Vector3d head_W = p + q.normalized() * *sensor_P;
+        if (head_W.allFinite()) segment_args << " --viewpoint " << head_W.x() << ',' << head_W.y() << ',' << head_W.z();
+      }
+      segment_args << " --config " << foothold::config_path("walking/terrain_segmentation.yaml");
+    }
     std::ostringstream clouds;
     for (const auto& [cloud_event, name] : {std::pair{&chosen_lidar, "lidar_sweep.pcd"}, std::pair{&chosen_stereo, "stereo_fused.pcd"}}) {
       if (!*cloud_event) continue;
       const foothold::PointCloud cloud = foothold::from_lcm((*cloud_event)->decode<bot_core::pointcloud_t>());
       foothold::write_pcd((dir / name).string(), cloud);
       clouds << "  " << (dir / name).string() << ": " << (*cloud_event)->channel << " of "
-             << seconds((*cloud_event)->timestamp, *first) << " s, " << cloud.points.size() << " points\n";
+             << seconds((*cloud_event)->timestamp, *first) << " s, " << cloud.points.size() << " points\n"
+             << "    terrain-segmentation --input " << (dir / name).string() << " --output "
+             << (dir / (std::string(name) + ".regions.json")).string() << segment_args.str() << "\n";
     }
 
     std::ostringstream summary;
@@ -160,7 +196,7 @@ int main(int argc, char** argv) {
             << "  footstep-planner --regions " << (dir / "regions.json").string() << " --start "
             << (dir / "start.json").string() << " --goal " << (dir / "goal.json").string() << " --max-steps "
             << params.max_steps << " --output plan.json --render plan.png\n"
-            << (clouds.str().empty() ? "" : "the newest clouds before it (segment one with terrain-segmentation --input):\n")
+            << (clouds.str().empty() ? "" : "the newest clouds before it, and how the service segmented them:\n")
             << clouds.str();
     write_file(dir / "request.txt", summary.str());
     if (response) {

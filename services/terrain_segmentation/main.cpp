@@ -1,6 +1,7 @@
 // terrain-segmentation: planar regions from point clouds (thesis Algorithm 1 + 2).
 //   One-shot:  terrain-segmentation --input cloud.pcd --output regions.json
 //                [--config F] [--render regions.png] [--up nx,ny,nz]
+//                [--stance x,y,z,yaw] [--viewpoint x,y,z]
 //   Service:   terrain-segmentation [--config F]   (LCM; see segmentation_service.hpp)
 #include <foothold/common/args.hpp>
 #include <foothold/common/config.hpp>
@@ -29,9 +30,14 @@ namespace {
 const char* const kUsage =
     "usage: terrain-segmentation --input cloud.pcd --output regions.json [--config FILE]\n"
     "                            [--render regions.png] [--up nx,ny,nz]\n"
+    "                            [--stance x,y,z,yaw] [--viewpoint x,y,z]\n"
     "       terrain-segmentation [--config FILE]     (LCM service)\n"
     "One-shot: segments a PCD (ascii, binary or binary_compressed) into planar regions and\n"
     "writes regions.json. Without --up, up is the normal of the dominant (ground) plane.\n"
+    "--stance is the frame the crop (crop.radius_m) and the rectangles are taken in, and\n"
+    "--viewpoint the sensor the returns came from (polygons fitted along the beams), both\n"
+    "in the cloud's frame: what the service takes from a request and the robot state\n"
+    "(plan-request-extract prints them for a logged request).\n"
     "Exit status: 0 regions written, 1 bad input or failure, 2 bad usage, 3 no region found\n"
     "(regions.json is still written).\n";
 
@@ -59,6 +65,26 @@ int run_one_shot(const foothold::Args& args, const ts::SegmentationOptions& opti
     }
     up = up_vector;
   }
+  Eigen::Isometry3f X_CS = Eigen::Isometry3f::Identity();
+  if (args.has("--stance")) {
+    const std::vector<double> v = args.get_doubles("--stance", 4);
+    if (!std::isfinite(v[0] + v[1] + v[2] + v[3])) {
+      foothold::log::error("--stance: expected finite x,y,z,yaw");
+      return 2;
+    }
+    X_CS.translation() = Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+    X_CS.linear() = Eigen::AngleAxisf(static_cast<float>(v[3]), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  }
+  std::optional<Eigen::Vector3f> viewpoint;
+  if (args.has("--viewpoint")) {
+    const std::vector<double> v = args.get_doubles("--viewpoint", 3);
+    const Eigen::Vector3f p(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+    if (!p.allFinite()) {
+      foothold::log::error("--viewpoint: expected finite x,y,z");
+      return 2;
+    }
+    viewpoint = p;
+  }
   foothold::PointCloud cloud;
   try {
     cloud = foothold::read_pcd(*input);
@@ -68,7 +94,7 @@ int run_one_shot(const foothold::Args& args, const ts::SegmentationOptions& opti
   }
   ts::SegmentationResult result;
   try {
-    result = ts::segment_terrain(cloud.points, options, up);
+    result = ts::segment_terrain(cloud.points, options, up, X_CS, viewpoint);
   } catch (const ts::SegmentationError& e) {
     foothold::log::error(*input, ": ", e.what());
     return 1;
@@ -101,11 +127,12 @@ int main(int argc, char** argv) {
   // would only oversubscribe the cores.
   cv::setNumThreads(1);
   const foothold::Args args = foothold::Args::parse_or_exit(
-      argc, argv, {"--input", "--output", "--config", "--render", "--up"}, {}, kUsage);
+      argc, argv, {"--input", "--output", "--config", "--render", "--up", "--stance", "--viewpoint"}, {}, kUsage);
   try {
     const foothold::Config config = load_config(args);
     const ts::SegmentationOptions options = ts::options_from_config(config);
-    if (args.has("--input") || args.has("--output") || args.has("--render") || args.has("--up")) {
+    if (args.has("--input") || args.has("--output") || args.has("--render") || args.has("--up") ||
+        args.has("--stance") || args.has("--viewpoint")) {
       return run_one_shot(args, options);
     }
     return ts::SegmentationService(options, ts::service_options_from_config(config)).run();

@@ -20,6 +20,6 @@ if(NOT footstep_planner IN_LIST FOOTHOLD_MODULES)
   message(STATUS "tests/replay: test_plan_request_extract left out (footstep_planner not built)")
 else()
   foothold_add_gtest(test_plan_request_extract SOURCES test_plan_request_extract.cpp
-    LIBS foothold_common nlohmann_json::nlohmann_json TIMEOUT 60)
+    LIBS foothold_common foothold_common_cloud nlohmann_json::nlohmann_json TIMEOUT 60)
   add_dependencies(test_plan_request_extract plan-request-extract footstep-planner)
 endif()

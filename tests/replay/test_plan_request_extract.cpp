@@ -1,7 +1,10 @@
 // plan-request-extract on a log written here: it picks the request asked for (by index or
 // by time), and the files it writes make footstep-planner re-plan exactly that request —
-// the same regions, stance and goal — with the service's answer beside them.
+// the same regions, stance and goal — with the service's answer beside them, and the
+// segmentation one-shot that gives the service's regions from the cloud it had.
 #include <gtest/gtest.h>
+
+#include <bot_core/robot_state_t.hpp>
 
 #include <drc/footstep_plan_request_t.hpp>
 #include <drc/footstep_plan_t.hpp>
@@ -16,6 +19,7 @@
 
 #include "foothold/common/eventlog.hpp"
 #include "foothold/common/geometry.hpp"
+#include "foothold/common/pointcloud.hpp"
 #include "drc_messages.hpp"
 
 namespace {
@@ -64,6 +68,13 @@ class PlanRequestExtract : public ::testing::Test {
     answer.num_steps = 1;
     answer.iris_region_assignments = {0};
     writer.write("FOOTSTEP_PLAN_REQUEST", t0, request(1001, 0.0, drc::footstep_plan_params_t::LEAD_AUTO));
+    // The robot moved on, its pelvis 0.9 m up and turned 90 deg, and a sweep came in.
+    bot_core::robot_state_t state{};
+    state.pose = to_position_3d(make_isometry(0.3, 0.0, 0.9, 0, 0, M_PI / 2));
+    writer.write("EST_ROBOT_STATE", t0 + 3'000'000, state);
+    foothold::PointCloud sweep;
+    sweep.points = {{0.5f, 0.0f, 0.0f}, {0.6f, 0.1f, 0.0f}, {0.7f, 0.0f, 0.12f}};
+    writer.write("LIDAR_SWEEP_CLOUD", t0 + 3'500'000, foothold::to_lcm(sweep));
     // A re-plan at lift-off: the right foot swings, the plan must start with the left.
     writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, request(2002, 0.3, drc::footstep_plan_params_t::LEAD_LEFT));
     writer.write("FOOTSTEP_PLAN_RESPONSE", t0 + 4'100'000, answer);
@@ -97,6 +108,21 @@ TEST_F(PlanRequestExtract, TheRequestAskedForReplansOffline) {
   const auto plan = nlohmann::json::parse(slurp(out / "plan.json"));
   ASSERT_FALSE(plan["steps"].empty());
   EXPECT_NEAR(plan["steps"].back()["position"][2].get<double>(), 0.12, 1e-6) << "the plan does not step up to the goal";
+}
+
+TEST_F(PlanRequestExtract, TheSweepComesWithTheServicesStanceAndViewpoint) {
+  const fs::path out = dir_ / "sweep";
+  ASSERT_EQ(run(tool("--index 1 --output-dir " + out.string() + " > /dev/null")), 0);
+  EXPECT_EQ(foothold::read_pcd((out / "lidar_sweep.pcd").string()).points.size(), 3u);
+  const std::string text = slurp(out / "request.txt");
+  // The stance frame between the feet at x 0.3; the head 0.14 m ahead of the pelvis along
+  // its heading (+y) and 0.73 m up (config/terrain_segmentation.yaml).
+  EXPECT_NE(text.find("--stance 0.3,0,0,0 "), std::string::npos) << text;
+  EXPECT_NE(text.find("--viewpoint 0.3,0.14,1.63 "), std::string::npos) << text;
+  EXPECT_NE(text.find("walking/terrain_segmentation.yaml"), std::string::npos) << text;
+  // Before the state and the sweep there is neither.
+  ASSERT_EQ(run(tool("--index 0 --output-dir " + (dir_ / "early").string() + " > /dev/null")), 0);
+  EXPECT_EQ(slurp(dir_ / "early" / "request.txt").find("--viewpoint"), std::string::npos);
 }
 
 TEST_F(PlanRequestExtract, AtPicksTheLastRequestBeforeThatTime) {
