@@ -121,10 +121,13 @@ TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   tick(task, stack);
   ASSERT_EQ(stack.segmentation_requests, 1);
   stack.regions_by_id[1] = flat_ground();
+  const int64_t regions_utime = stack.now;
   tick(task, stack);
   ASSERT_EQ(stack.plan_requests.size(), 1u);
   const auto& request = stack.plan_requests[0];
   EXPECT_EQ(request.params.leading_foot, drc::footstep_plan_params_t::LEAD_AUTO);
+  // Standing, the planner's deadline starts with the request (nothing is in swing).
+  EXPECT_EQ(request.utime, regions_utime);
   EXPECT_NEAR(request.goal_pos.translation.x, 1.0, 1e-9);  // the carrot, 1 m ahead
   stack.replies[request.utime] = two_step_plan(0.0, false);
   tick(task, stack);
@@ -138,12 +141,16 @@ TEST(ContinuousWalking, ReplansAtLiftoffAndLetsTheQueuedPlanRunWhenLate) {
   executing.execution_status = drc::plan_status_t::EXECUTING;
   stack.status = executing;
   stack.event = StanceEvent{stack.now, stance_at(0.25), false, true, 1, 0.6};
+  const int64_t liftoff_utime = stack.now;
   tick(task, stack);
   ASSERT_EQ(stack.segmentation_requests, 2);
   stack.regions_by_id[2] = flat_ground();
   tick(task, stack);
   ASSERT_EQ(stack.plan_requests.size(), 2u);
   EXPECT_EQ(stack.plan_requests[1].params.leading_foot, drc::footstep_plan_params_t::LEAD_LEFT);
+  // At lift-off it starts when the re-plan asked for regions: what segmentation took comes
+  // off the planner's time (request.budget_s).
+  EXPECT_EQ(stack.plan_requests[1].utime, liftoff_utime);
   // The planner answers with a plan for the wrong foot: rejected, nothing committed.
   stack.replies[stack.plan_requests[1].utime] = two_step_plan(0.25, true);
   tick(task, stack);

@@ -162,9 +162,12 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
   }
   for (auto& held : footholds_.under(event_.expected)) iris.push_back(std::move(held));
   const int lead_right = event_.standing ? -1 : (event_.swing_is_right ? 0 : 1);
-  // Stamped with the moment this re-plan asked for regions: the planner takes the time
-  // segmentation spent off its deadline (config/footstep_planner.yaml, request.budget_s).
-  plan_request_utime_ = record_.snapshot_utime;
+  // A re-plan at lift-off is stamped with the moment it asked for regions: the planner takes
+  // the time segmentation spent off its deadline (config/footstep_planner.yaml,
+  // request.budget_s), so the swing foot gets its plan within the latency budget. Standing,
+  // the segmentation waits for a sweep taken at rest (seconds) and nothing is in swing: the
+  // request is stamped now, and the planner gets its whole deadline.
+  plan_request_utime_ = event_.standing ? stack.now_utime() : record_.snapshot_utime;
   PlanningOptions options = planning_;
   if (event_.standing && walking_.recovery_after_failures > 0 &&
       consecutive_failures_ >= walking_.recovery_after_failures) {
