@@ -4,7 +4,9 @@
 //   plan-request-extract --log run.lcmlog [--at S | --index N] --output-dir D [--config F]
 // Writes D/regions.json (segmentation's format: one entry per iris region, its polygon as
 // the only convex piece, id = the region's index in the request), D/start.json,
-// D/goal.json, D/request.txt (what the request asked, the command to re-plan it) and, when
+// D/goal.json, D/footstep_planner.yaml (the service's config with the step limits the
+// request set, such as a standing robot's recovery widths), D/request.txt (what the
+// request asked, the command to re-plan it) and, when
 // the log holds the service's answer, D/response.txt. --at picks the last request at or
 // before S seconds after the log's first event; --index the N-th request (0 = first);
 // without either, the last request. The newest LIDAR_SWEEP_CLOUD and STEREO_FUSED_CLOUD
@@ -24,6 +26,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "foothold/common/args.hpp"
 #include "foothold/common/config.hpp"
@@ -64,6 +67,34 @@ void write_file(const std::filesystem::path& path, const std::string& text) {
 }
 
 double seconds(int64_t utime, int64_t first) { return 1e-6 * static_cast<double>(utime - first); }
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (!in) throw std::runtime_error(path + ": cannot read");
+  return text.str();
+}
+
+// `yaml` with the top-level scalar `key` set to `value` (its line replaced, its comment
+// kept; appended when absent).
+std::string with_key(const std::string& yaml, const std::string& key, double value) {
+  std::ostringstream v;
+  v << std::setprecision(9) << value;
+  std::istringstream in(yaml);
+  std::ostringstream out;
+  bool found = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(key + ":", 0) == 0) {
+      const std::size_t comment = line.find('#');
+      line = key + ": " + v.str() + (comment == std::string::npos ? "" : "   " + line.substr(comment));
+      found = true;
+    }
+    out << line << '\n';
+  }
+  if (!found) out << key << ": " << v.str() << "   # set by the request\n";
+  return out.str();
+}
 
 }  // namespace
 
@@ -120,7 +151,8 @@ int main(int argc, char** argv) {
       return 1;
     }
 
-    const foothold::Config config = foothold::Config::load(args.get("--config", foothold::config_path("footstep_planner.yaml")));
+    const std::string config_file = args.get("--config", foothold::config_path("footstep_planner.yaml"));
+    const foothold::Config config = foothold::Config::load(config_file);
     const fp::PlannerParams defaults = fp::params_from_config(config);
     const auto request = chosen->decode<drc::footstep_plan_request_t>();
     fp::PlannerParams params;
@@ -149,6 +181,17 @@ int main(int argc, char** argv) {
     goal << std::setprecision(9) << "{\"position\":" << xyz(problem.goal.p_W) << ",\"yaw\":" << problem.goal.yaw_rad
          << "}\n";
     write_file(dir / "goal.json", goal.str());
+    // The limits the request's params override (problem_from_request), as the service used them.
+    std::string planner_yaml = slurp(config_file);
+    const std::pair<const char*, double fp::PlannerParams::*> limits[] = {
+        {"min_width_m", &fp::PlannerParams::min_width_m},         {"nominal_width_m", &fp::PlannerParams::nominal_width_m},
+        {"max_width_m", &fp::PlannerParams::max_width_m},         {"nominal_forward_m", &fp::PlannerParams::nominal_forward_m},
+        {"max_forward_m", &fp::PlannerParams::max_forward_m},     {"max_step_up_m", &fp::PlannerParams::max_step_up_m},
+        {"max_step_down_m", &fp::PlannerParams::max_step_down_m}};
+    for (const auto& [key, field] : limits) {
+      if (params.*field != defaults.*field) planner_yaml = with_key(planner_yaml, key, params.*field);
+    }
+    write_file(dir / "footstep_planner.yaml", planner_yaml);
     // terrain-segmentation's one-shot as the service ran it: cropped around the request's
     // stance, polygons along the beams from the head.
     std::ostringstream segment_args;
@@ -192,10 +235,11 @@ int main(int argc, char** argv) {
             << seconds(chosen->timestamp, *first) << " s (utime " << request.utime << "): " << problem.regions.size()
             << " regions, max " << params.max_steps << " steps, first foot "
             << (problem.first_foot ? (*problem.first_foot == fp::Foot::kLeft ? "left" : "right") : "either")
-            << "\nre-plan it (with --config config/footstep_planner.yaml: the service's margins and deadline):\n"
+            << "\nre-plan it with the service's margins, limits and deadline:\n"
             << "  footstep-planner --regions " << (dir / "regions.json").string() << " --start "
             << (dir / "start.json").string() << " --goal " << (dir / "goal.json").string() << " --max-steps "
-            << params.max_steps << " --output plan.json --render plan.png\n"
+            << params.max_steps << " --config " << (dir / "footstep_planner.yaml").string()
+            << " --output plan.json --render plan.png\n"
             << (clouds.str().empty() ? "" : "the newest clouds before it, and how the service segmented them:\n")
             << clouds.str();
     write_file(dir / "request.txt", summary.str());

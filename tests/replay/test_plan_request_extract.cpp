@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 
+#include "foothold/common/config.hpp"
 #include "foothold/common/eventlog.hpp"
 #include "foothold/common/geometry.hpp"
 #include "foothold/common/pointcloud.hpp"
@@ -75,8 +76,12 @@ class PlanRequestExtract : public ::testing::Test {
     foothold::PointCloud sweep;
     sweep.points = {{0.5f, 0.0f, 0.0f}, {0.6f, 0.1f, 0.0f}, {0.7f, 0.0f, 0.12f}};
     writer.write("LIDAR_SWEEP_CLOUD", t0 + 3'500'000, foothold::to_lcm(sweep));
-    // A re-plan at lift-off: the right foot swings, the plan must start with the left.
-    writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, request(2002, 0.3, drc::footstep_plan_params_t::LEAD_LEFT));
+    // A re-plan at lift-off: the right foot swings, the plan must start with the left; it
+    // asks for wider step widths than the config's (as a standing robot's recovery does).
+    drc::footstep_plan_request_t second = request(2002, 0.3, drc::footstep_plan_params_t::LEAD_LEFT);
+    second.params.min_step_width = 0.16f;
+    second.params.max_step_width = 0.47f;
+    writer.write("FOOTSTEP_PLAN_REQUEST", t0 + 4'000'000, second);
     writer.write("FOOTSTEP_PLAN_RESPONSE", t0 + 4'100'000, answer);
   }
 
@@ -100,9 +105,18 @@ TEST_F(PlanRequestExtract, TheRequestAskedForReplansOffline) {
   EXPECT_NEAR(-regions[1]["plane"][3].get<double>() / regions[1]["plane"][2].get<double>(), 0.12, 1e-9);
   EXPECT_NE(slurp(out / "response.txt").find("1 footsteps"), std::string::npos) << "the service's answer is missing";
 
+  // The service's config with the request's widths; what the request left alone stays.
+  const foothold::Config limits = foothold::Config::load((out / "footstep_planner.yaml").string());
+  EXPECT_NEAR(limits.get<double>("min_width_m", 0.0), 0.16, 1e-6);
+  EXPECT_NEAR(limits.get<double>("max_width_m", 0.0), 0.47, 1e-6);
+  EXPECT_NEAR(limits.get<double>("nominal_width_m", 0.0), 0.26, 1e-9);
+  EXPECT_NEAR(limits.get<double>("obstacle_margin_m", 0.0), 0.02, 1e-9);
+  EXPECT_NE(slurp(out / "request.txt").find("--config " + (out / "footstep_planner.yaml").string()), std::string::npos);
+
   const std::string planner = std::string(FOOTHOLD_BINARY_DIR) + "/bin/footstep-planner --regions " +
                               (out / "regions.json").string() + " --start " + (out / "start.json").string() +
                               " --goal " + (out / "goal.json").string() + " --output " + (out / "plan.json").string() +
+                              " --config " + (out / "footstep_planner.yaml").string() +
                               " --max-steps 8 --timeout-s 3 > /dev/null 2>&1";
   ASSERT_EQ(run(planner), 0);
   const auto plan = nlohmann::json::parse(slurp(out / "plan.json"));
