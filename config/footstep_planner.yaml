@@ -41,6 +41,7 @@ goal_tolerance_m: 0.1          # a goal on a region counts as reached within thi
 # runs take polygons as exact (edge 0, obstacle 0.06) unless given this file.
 obstacle_margin_m: 0.02        # keep feet on a lower region this far from terrain standing on it
 obstacle_margin_wide_m: 0.05   # ... and up to this far where the region has room (fused stereo edges lie 2-4 cm inside)
+max_leaning_face_m: 0.2        # a tilted block's side face leans out over the region below along at most this (8 in cinder blocks)
 edge_margin_m: 0.03            # then move every region edge in this far
 # Each step's swing apex clears the highest region under the grown sole along its path
 # (a ramp's near edge can stand higher than both footholds).

@@ -302,9 +302,9 @@ TEST(RegionMargins, NoFootGoesUnderTheLeaningSideOfATiltedBlock) {
   double x_hi_leaning = -1e9, x_hi_falling = -1e9;
   for (double y = 0.02; y < 0.38; y += 0.02) x_hi_leaning = std::max(x_hi_leaning, reach_x(y));
   for (double y = -0.36; y < -0.03; y += 0.02) x_hi_falling = std::max(x_hi_falling, reach_x(y));
-  // Behind the leaning block: the margin plus its lean times its edge's 0.234 m height
-  // above row 9 (the bound: the block does not reach all the way down).
-  EXPECT_NEAR(x_hi_leaning, 4.503 - 0.02 - t * (0.514 - 0.28), 2e-3);
+  // Behind the leaning block: the margin plus its lean times its side face's length (at
+  // most 0.2 m, below the edge's 0.234 m above row 9): 3 cm behind where the face ends.
+  EXPECT_NEAR(x_hi_leaning, 4.503 - 0.02 - t * 0.2, 2e-3);
   // Behind the falling one the margin alone would do; the largest convex piece behind
   // both blocks takes the leaning block's cut across, leaving row 9 30.7 cm for the sole.
   EXPECT_LE(x_hi_falling, 4.467 - 0.02 + 1e-6);
@@ -323,6 +323,34 @@ TEST(RegionMargins, NoFootGoesUnderTheLeaningSideOfATiltedBlock) {
     }
   }
   EXPECT_NE(plan.steps.back().region_id, 0);
+}
+
+TEST(RegionMargins, ABlockTiltedOnAStackLeansOutOnlyAlongItsOwnFace) {
+  // The lab course's row-11 single top (z 0.14, 39 cm deep) between a row-10 block tilted
+  // 15° on a two-block stack, rising toward it (its front edge at z 0.51, 0.37 m above),
+  // and a row-12 block standing 14-24 cm above its front (fused from x 5.27). The tilted
+  // block's front face leans out 3.6 cm along its 14 cm; taking its whole 0.37 m height
+  // above the top (9.9 cm) left 27 cm, no room for the 5 cm margin at the front, and a
+  // fast stereo walk's toe, 0.7 cm from the row-12 block, hit it as the foot lifted.
+  PlannerParams params = live_params(0.03);
+  params.obstacle_margin_wide_m = 0.05;
+  const double t = std::tan(15.0 * M_PI / 180.0);
+  const std::vector<RegionInput> input = {box_top(0, 4.86, 5.25, -0.4, 0.0, 0.14),
+                                          sloped(1, 4.47, 4.83, -0.39, -0.01, 0.51 - t * 4.83, t, 0.0),
+                                          box_top(2, 5.27, 5.64, -0.39, -0.01, 0.33)};
+  std::vector<std::string> notes;
+  int seen = 0;
+  for (const Region& r : preprocess_regions(input, params, &notes)) {
+    if (r.id != 0) continue;
+    ++seen;
+    const Extent e = extent_of(r);
+    // Behind: 2 cm, the face's lean over at most 0.2 m, and 3 cm more for the room.
+    EXPECT_NEAR(e.x_lo, 4.83 + 0.02 + t * 0.2 + 0.03, 1e-6);
+    // In front: the full 5 cm from the row-12 block, and the sole still fits.
+    EXPECT_NEAR(e.x_hi, 5.27 - 0.05, 1e-6);
+    EXPECT_GE(e.x_hi - e.x_lo, params.foot_length_m + 0.02);
+  }
+  EXPECT_EQ(seen, 1) << (notes.empty() ? "" : notes.front());
 }
 
 TEST(RegionMargins, TheStanceSolesDoNotCutTheTreadBelow) {

@@ -28,6 +28,7 @@ PlannerParams params_from_config(const Config& c) {
   length("relative_gap", &p.relative_gap);
   length("goal_tolerance_m", &p.goal_tolerance_m);
   length("obstacle_margin_m", &p.obstacle_margin_m);
+  length("max_leaning_face_m", &p.max_leaning_face_m);
   p.obstacle_margin_wide_m = c.get<double>("obstacle_margin_wide_m", p.obstacle_margin_wide_m);
   if (!(p.obstacle_margin_wide_m >= 0.0) || p.obstacle_margin_wide_m > 0.5)
     c.fail("obstacle_margin_wide_m", "expected a length in [0, 0.5] m");

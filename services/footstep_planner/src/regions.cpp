@@ -211,9 +211,13 @@ std::vector<Eigen::Vector2d> grown_halfplanes(const std::vector<Eigen::Vector2d>
 // lab course's cinder blocks tilted 15° overhang the row behind by 3.6 cm at 10 cm above
 // its top, beyond anything the segmented top face shows. Going down a side face square to
 // a top whose height rises along g (z = g·p + c) moves a·g outward per metre of drop for an
-// edge with outward normal a; the drop is at most the edge's height above the base (the
-// block need not reach down that far, so this is the bound, not the exact overhang).
-std::vector<double> overhangs(const Surface& top, const Surface& base, const std::vector<Eigen::Vector2d>& raised) {
+// edge with outward normal a. The drop is at most the edge's height above the base, and at
+// most max_face_m: a block tilted on a stack leans out only along its own side face (the
+// stack under it is square to the base). Taking the whole height cut 10 cm off the rear of
+// the lab course's row-11 top beside a block tilted 0.37 m above it (its face leans out
+// 3.6 cm), and a foot squeezed onto the 27 cm left hit the row-12 block in front on lift-off.
+std::vector<double> overhangs(const Surface& top, const Surface& base, const std::vector<Eigen::Vector2d>& raised,
+                              double max_face_m) {
   std::vector<double> out(raised.size(), 0.0);
   // A face too steep to walk on is a block's side seen from above: its xy already is the
   // footprint.
@@ -226,7 +230,8 @@ std::vector<double> overhangs(const Surface& top, const Surface& base, const std
     if (lean <= 0.0) continue;
     const Eigen::Vector2d& p = raised[i];
     const Eigen::Vector2d& q = raised[(i + 1) % raised.size()];
-    const double drop = std::max({0.0, top.height(p) - base.height(p), top.height(q) - base.height(q)});
+    const double drop =
+        std::min(max_face_m, std::max({0.0, top.height(p) - base.height(p), top.height(q) - base.height(q)}));
     out[i] = lean * drop;
   }
   return out;
@@ -476,7 +481,7 @@ std::vector<Region> preprocess_regions(const std::vector<RegionInput>& input, co
         if (raised.size() < 3 || under.size() < 3 || area(under) < 1e-4) raised.clear();
       }
       if (raised.size() < 3) continue;
-      const std::vector<double> overhang = overhangs(top, base, raised);
+      const std::vector<double> overhang = overhangs(top, base, raised, params.max_leaning_face_m);
       std::vector<std::vector<Eigen::Vector2d>> next;
       for (const auto& piece : pieces) {
         const std::vector<double> extra = obstacle_extras(piece, raised, overhang, params);

@@ -107,6 +107,10 @@ struct PlannerParams {
   /// allows: fused stereo puts top edges up to 4 cm inside, while a stair tread has only its
   /// 2 cm to give. At or below obstacle_margin_m it is off.
   double obstacle_margin_wide_m = 0.0;
+  /// A tilted top's side face, square to it, leans out over the region below as it goes
+  /// down, at most this far along the face (the cut grows by its lean times this): a
+  /// standard cinder block is 0.2 m (8 in) on its longest short side.
+  double max_leaning_face_m = 0.2;
   /// Every region edge moves in this far once the terrain above is cut out (segmented edges
   /// are uncertain by a centimetre or two, and atlas-sim falls below 90 % support), less on
   /// pieces barely longer than the foot. 0 takes the polygons as exact (the IHMC sets).
