@@ -45,6 +45,8 @@ segmentation:
     min_crease_angle_deg: 3.0
     release_centroid_distance_m: 0.006    # points whose neighbourhood lies this far off the final plane are let go
     min_foot_lift_m: 0.005     # returns at the foot of a riser (neighbourhood centroid this far up) stay out of growing
+    smooth_normals: false      # test normals of neighbourhood means (the walking overlay turns it on)
+    max_gap_m: 0.0             # links longer than this must pass over surface returns (0: off; walking overlay 0.03)
   polygons:
     min_area_m2: 0.01
     min_width_m: 0.05          # narrower regions (single far scan lines) are dropped

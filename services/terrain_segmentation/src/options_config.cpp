@@ -97,6 +97,7 @@ SegmentationOptions options_from_config(const Config& config) {
   r.angle(s + "grow.min_crease_angle_deg", &o.grow.min_crease_angle_deg);
   r.non_negative(s + "grow.release_centroid_distance_m", &o.grow.release_centroid_distance_m);
   r.non_negative(s + "grow.min_foot_lift_m", &o.grow.min_foot_lift_m);
+  r.non_negative(s + "grow.max_gap_m", &o.grow.max_gap_m);
 
   r.non_negative(s + "polygons.min_area_m2", &o.polygons.min_area_m2);
   r.non_negative(s + "polygons.min_width_m", &o.polygons.min_width_m);

@@ -67,10 +67,72 @@ std::vector<uint32_t> seeds_by_residual(const std::vector<float>& residual_m, co
   return order;
 }
 
-// The regions adjacent to region r (labels of its points' neighbours, other than r), sorted,
-// each once: stamp[b] == r marks b as listed.
+}  // namespace
+
+// Grow::max_gap_m. A link longer than that must pass over the surface: near each of the
+// points a quarter, half and three quarters of the way along it (within kBridgeShare of its
+// length) lies a return with a normal within eps_d of the surface, among the neighbours of
+// the link's start. A link across a crack between coplanar blocks (4 to 5 cm) has one of them
+// over the crack, where the only returns are a few displaced by the range noise or mixed at
+// the edges (the middle alone is not enough: a link from inside the far top has its middle
+// near the far edge); on a top sampled 1 to 2 cm apart most long links pass, and growing
+// reaches the others' points through shorter ones.
+class GapTest {
+ public:
+  GapTest(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& eligible,
+          const Neighborhoods& neighbors, double max_gap_m, float max_distance)
+      : points_(points), eligible_(eligible), neighbors_(neighbors),
+        min_link_sq_(static_cast<float>(max_gap_m * max_gap_m)), max_distance_(max_distance),
+        enabled_(max_gap_m > 0) {}
+  bool enabled() const { return enabled_; }
+  // off_surface(k): point k's distance from the surface the link lies on.
+  template <typename OffSurface>
+  bool bridged(uint32_t from, uint32_t to, OffSurface&& off_surface) const {
+    const Eigen::Vector2f a = points_[from].head<2>(), b = points_[to].head<2>();
+    const float length_sq = (b - a).squaredNorm();
+    if (length_sq <= min_link_sq_) return true;
+    const float reach_sq = kBridgeShare * kBridgeShare * length_sq;
+    const uint32_t* ids = neighbors_.of(from);
+    const int count = neighbors_.size_of(from);
+    // Each of kStations points along the link needs a return of the surface near it.
+    uint32_t found = 0;
+    for (int j = 0; j < count && found != kAllStations; ++j) {
+      const uint32_t k = ids[j];
+      if (k == to || !eligible_[k] || !(std::abs(off_surface(k)) < max_distance_)) continue;
+      const Eigen::Vector2f q = points_[k].head<2>();
+      for (int s = 0; s < kStations; ++s) {
+        const float t = static_cast<float>(s + 1) / static_cast<float>(kStations + 1);
+        if ((q - (a + t * (b - a))).squaredNorm() < reach_sq) found |= 1u << s;
+      }
+    }
+    return found == kAllStations;
+  }
+  // A link between two points of different regions, for adjacency: the surface is the
+  // height halfway between its ends.
+  bool bridged(uint32_t from, uint32_t to) const {
+    const float mid_z = 0.5f * (points_[from].z() + points_[to].z());
+    return bridged(from, to, [&](uint32_t k) { return points_[k].z() - mid_z; });
+  }
+
+ private:
+  static constexpr float kBridgeShare = 0.25f;
+  static constexpr int kStations = 3;
+  static constexpr uint32_t kAllStations = (1u << kStations) - 1;
+  const std::vector<Eigen::Vector3f>& points_;
+  const std::vector<uint8_t>& eligible_;
+  const Neighborhoods& neighbors_;
+  float min_link_sq_;
+  float max_distance_;
+  bool enabled_;
+};
+
+namespace {
+
+// The regions adjacent to region r (labels of its points' neighbours, other than r, over a
+// link that gap bridges), sorted, each once: stamp[b] == r marks b as listed.
 void list_adjacent(const std::vector<uint32_t>& members, int r, const std::vector<int>& labels,
-                   const Neighborhoods& neighbors, std::vector<int>* stamp, std::vector<int>* adjacent) {
+                   const Neighborhoods& neighbors, const GapTest& gap, std::vector<int>* stamp,
+                   std::vector<int>* adjacent) {
   adjacent->clear();
   const int* label = labels.data();
   int* listed = stamp->data();
@@ -82,6 +144,7 @@ void list_adjacent(const std::vector<uint32_t>& members, int r, const std::vecto
     for (int j = 0; j < count; ++j) {
       const int b = label[ids[j]];
       if (b < 0 || b == r || listed[b] == r) continue;
+      if (gap.enabled() && !gap.bridged(m, ids[j])) continue;
       listed[b] = r;
       adjacent->push_back(b);
     }
@@ -417,6 +480,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     }
   } join_on_exit{beside};
 
+  const GapTest gap{points, eligible, neighbors, options_.max_gap_m, max_distance};
   std::vector<GrownRegion> regions;
   std::vector<uint32_t> members;  // also the breadth-first queue
   members.reserve(n);
@@ -452,6 +516,9 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
         const uint32_t candidate = open[j];
         if (std::abs(plane.distance(points[candidate])) >= max_distance) continue;
         if (grow_normal[candidate].dot(plane.normal) < min_cos) continue;
+        if (gap.enabled() && !gap.bridged(current, candidate, [&](uint32_t k) { return plane.distance(points[k]); })) {
+          continue;
+        }
         closed[candidate] = 1;
         members.push_back(candidate);
         estimator.add(points[candidate]);
@@ -481,7 +548,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
     compute_centroids(1);
   }
   if (options_.absorb_fragments) {
-    absorb_fragments(points, neighbors, centroid_all, &regions, labels);
+    absorb_fragments(points, neighbors, centroid_all, gap, &regions, labels);
   }
   if (options_.split_creases) split_creases(points, neighbors, &regions, labels);
   if (release) release_off_plane(points, neighbors, centroid_eligible, &regions, labels);
@@ -503,7 +570,8 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
 }
 
 void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
-                                    const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                                    const std::vector<Eigen::Vector3f>& centroid, const GapTest& gap,
+                                    std::vector<GrownRegion>* regions,
                                     std::vector<int>* labels) const {
   const std::size_t num_regions = regions->size();
   if (num_regions < 2) return;
@@ -525,7 +593,7 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
                                          std::vector<int>(num_regions, -1));
     parallel_for(large.size(), threads_, 1, [&](std::size_t begin, std::size_t end, int thread) {
       for (std::size_t k = begin; k < end; ++k) {
-        list_adjacent((*regions)[large[k]].points, static_cast<int>(large[k]), *labels, neighbors,
+        list_adjacent((*regions)[large[k]].points, static_cast<int>(large[k]), *labels, neighbors, gap,
                       &stamps[static_cast<std::size_t>(thread)], &large_adjacent[large[k]]);
       }
     });
@@ -588,7 +656,7 @@ void RegionGrower::absorb_fragments(const std::vector<Eigen::Vector3f>& points, 
       if (static_cast<int>(from.points.size()) >= options_.min_points) {
         adjacent.swap(large_adjacent[small]);
       } else {
-        list_adjacent(from.points, small, *labels, neighbors, &stamp, &adjacent);
+        list_adjacent(from.points, small, *labels, neighbors, gap, &stamp, &adjacent);
       }
       for (uint32_t m : from.points) {
         estimator.add(points[m]);

@@ -65,8 +65,8 @@ int main(int argc, char** argv) {
     ts::TruthMetricOptions metric;
     metric.radius_m = args.get_double("--radius", metric.radius_m);
     const bool quiet = args.has("--quiet");
-    double all_top = 0, all_covered = 0, all_bleed = 0, all_ground_bleed = 0;
-    int tops_under_90 = 0, num_tops = 0;
+    double all_top = 0, all_covered = 0, all_bleed = 0, all_ground_bleed = 0, all_over_hole = 0;
+    int tops_under_90 = 0, num_tops = 0, all_pieces_over_hole = 0;
     for (const Eigen::Vector3d& s : stances) {
       std::vector<Eigen::Vector3f> cloud;
       Eigen::Isometry3d X_WS;
@@ -95,10 +95,10 @@ int main(int argc, char** argv) {
       int under_90 = 0;
       for (const ts::TopCoverage& t : f.tops) under_90 += t.points >= 50 && t.covered_m2 < 0.9 * t.area_m2;
       std::printf("stance %.2f,%.2f,%.0f: %zu regions, %.1f ms; tops %zu: covered %.1f %% of %.2f m2, %d seen tops under 90 %%; "
-                  "bleed %.0f cm2 (ground %.0f cm2)\n",
+                  "bleed %.0f cm2 (ground %.0f cm2); over hole %.0f cm2 in %d pieces\n",
                   s.x(), s.y(), s.z(), result.regions.size(), result.timing_ms.total, f.tops.size(),
                   f.top_area_m2 > 0 ? 100.0 * f.covered_m2 / f.top_area_m2 : 100.0, f.top_area_m2, under_90,
-                  f.bleed_m2 * 1e4, f.ground_bleed_m2 * 1e4);
+                  f.bleed_m2 * 1e4, f.ground_bleed_m2 * 1e4, f.over_hole_m2 * 1e4, f.pieces_over_hole);
       if (const auto path = args.get("--labels")) {
         FILE* out = std::fopen(path->c_str(), "w");
         if (!out) throw std::runtime_error("--labels: cannot write " + *path);
@@ -146,22 +146,27 @@ int main(int argc, char** argv) {
                       100.0 * t.covered_m2 / t.area_m2, t.area_m2);
         }
         for (const ts::RegionBleed& b : f.regions) {
-          if (b.bleed_m2 < 5e-4) continue;
-          std::printf("  region %2d%s at %5.2f %5.2f %5.2f: %.0f of %.0f cm2 off the terrain (> %.0f cm or %.0f deg, %.0f cm inside)\n",
+          if (b.bleed_m2 < 5e-4 && b.pieces_over_hole == 0) continue;
+          std::printf("  region %2d%s at %5.2f %5.2f %5.2f: %.0f of %.0f cm2 off the terrain (> %.0f cm or %.0f deg, %.0f cm inside),"
+                      " %.0f cm2 over a hole (%d pieces)\n",
                       b.region, b.ground ? " (ground)" : "", b.centre.x(), b.centre.y(), b.centre.z(), b.bleed_m2 * 1e4,
-                      b.piece_area_m2 * 1e4, metric.bleed_m * 100, metric.bleed_deg, metric.bleed_inset_m * 100);
+                      b.piece_area_m2 * 1e4, metric.bleed_m * 100, metric.bleed_deg, metric.bleed_inset_m * 100,
+                      b.over_hole_m2 * 1e4, b.pieces_over_hole);
         }
       }
       all_top += f.top_area_m2;
       all_covered += f.covered_m2;
       all_bleed += f.bleed_m2;
       all_ground_bleed += f.ground_bleed_m2;
+      all_over_hole += f.over_hole_m2;
+      all_pieces_over_hole += f.pieces_over_hole;
       tops_under_90 += under_90;
       num_tops += static_cast<int>(f.tops.size());
     }
-    std::printf("all %zu stances: tops %d covered %.1f %%, %d seen tops under 90 %%, bleed %.0f cm2 (ground %.0f cm2)\n",
+    std::printf("all %zu stances: tops %d covered %.1f %%, %d seen tops under 90 %%, bleed %.0f cm2 (ground %.0f cm2), "
+                "over hole %.0f cm2 in %d pieces\n",
                 stances.size(), num_tops, all_top > 0 ? 100.0 * all_covered / all_top : 100.0, tops_under_90,
-                all_bleed * 1e4, all_ground_bleed * 1e4);
+                all_bleed * 1e4, all_ground_bleed * 1e4, all_over_hole * 1e4, all_pieces_over_hole);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "terrain-segmentation-truth: %s\n", e.what());

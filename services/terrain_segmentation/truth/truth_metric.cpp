@@ -89,18 +89,28 @@ TruthFigures measure_against_truth(const terrain::World& world, const std::vecto
       piece.d = region.d;
       piece.region = static_cast<int>(r);
       // Bleed: where the piece's height is not the terrain's top.
+      bool over_hole = false;
       for_each_cell(piece.xy, options.cell_m, [&](const Eigen::Vector2d& q) {
         bleed.piece_area_m2 += cell_area;
         if (inset(piece.xy, q) < options.bleed_inset_m) return;
         terrain::RayHit hit;
         const bool found = world.surface_below(q.x(), q.y(), 100.0, &hit);
         const double top = found ? hit.point_W.z() : world.course().ground_z;
+        if (piece.height(q) - top >= options.hole_depth_m) {
+          bleed.over_hole_m2 += cell_area;
+          over_hole = true;
+        }
         const double tilt_cos = found ? hit.normal_W.dot(piece.normal) : piece.normal.z();
         if (std::abs(piece.height(q) - top) > options.bleed_m || tilt_cos < min_cos) bleed.bleed_m2 += cell_area;
       });
+      bleed.pieces_over_hole += over_hole;
       pieces.push_back(std::move(piece));
     }
     (bleed.ground ? figures.ground_bleed_m2 : figures.bleed_m2) += bleed.bleed_m2;
+    if (!bleed.ground) {
+      figures.over_hole_m2 += bleed.over_hole_m2;
+      figures.pieces_over_hole += bleed.pieces_over_hole;
+    }
     figures.regions.push_back(bleed);
   }
 

@@ -22,6 +22,7 @@ struct TruthMetricOptions {
   double bleed_m = 0.03;          // a piece cell farther than this from the terrain's top is bleed,
   double bleed_deg = 5.0;         // ... and one whose plane is tilted this much from the top there;
   double bleed_inset_m = 0.02;    // only cells this far inside the piece count (LIDAR edges spill 1-2 cm)
+  double hole_depth_m = 0.05;     // an inset piece cell is over a hole where the terrain's top lies this far below it
   double walkable_slope_deg = 25.0;
 };
 
@@ -40,6 +41,8 @@ struct RegionBleed {
   Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // rectangle centre
   double piece_area_m2 = 0;   // all its convex pieces
   double bleed_m2 = 0;        // ... off the terrain's top (bleed_m, bleed_deg)
+  double over_hole_m2 = 0;    // ... over a crack or a drop (hole_depth_m, same inset): a sole there stands on nothing
+  int pieces_over_hole = 0;   // its pieces with any such cell
 };
 
 struct TruthFigures {
@@ -48,13 +51,18 @@ struct TruthFigures {
   double top_area_m2 = 0, covered_m2 = 0;
   double bleed_m2 = 0;               // block regions
   double ground_bleed_m2 = 0;        // the reported ground (its pieces under block edges)
+  double over_hole_m2 = 0;           // block regions' piece area over a hole
+  int pieces_over_hole = 0;
 };
 
 /// Measures regions (world frame, z up) against the world's geometry around stance_W (xy).
 /// Tops are the world's walkable box faces (covered parts removed); the terrain's top at a
 /// cell is the topmost surface under it: a piece cell is bleed where its plane lies more than
 /// bleed_m from that surface or is tilted more than bleed_deg from it (a flat region over a
-/// rolled block's low side lies within centimetres of it, and no foot stands there flat). points_W (may be empty) only counts what was seen.
+/// rolled block's low side lies within centimetres of it, and no foot stands there flat). An
+/// inset piece cell is over a hole where that surface lies hole_depth_m or more below the
+/// piece's plane (a crack between coplanar blocks, a drop past an edge).
+/// points_W (may be empty) only counts what was seen.
 TruthFigures measure_against_truth(const terrain::World& world, const std::vector<PlanarRegion>& regions,
                                    const std::vector<Eigen::Vector3f>& points_W, const Eigen::Vector2d& stance_W,
                                    const TruthMetricOptions& options = TruthMetricOptions{});

@@ -136,6 +136,17 @@ struct SegmentationOptions {
     /// returns) are not counted, so far faces lose nothing. 4 to 10 mm end those strips; the
     /// near-field tests hold at 5 and at 8 to 10 mm (README, "Quality"). 0 disables.
     double min_foot_lift_m = 0.005;
+    /// A link longer than this (xy) joins a point to a region, or makes two regions adjacent
+    /// for absorb_fragments, only over the surface: near a quarter, half and three quarters
+    /// of the way along it (within a quarter of its length) lie returns with a normal within
+    /// eps_d of the plane there. With whole noisy tops (smooth_normals) coplanar blocks
+    /// otherwise grow across the 4-5 cm cracks between them (neighbourhoods reach 5 cm), and
+    /// a crack seen from the far side shows too little of its wall for the crack cut: the lab
+    /// course's rows 7-8 seen from rows 9-10 came out with pieces 120-430 cm2 over the cracks
+    /// (README, "Noisy tops and cracks"). 0 (the default, as the thesis) disables: far tops
+    /// sampled in scan lines 4-8 cm apart are linked only across the empty stripes between
+    /// the lines, and the walking stack, which enables it, crops at 2 m.
+    double max_gap_m = 0.0;
   } grow;
 
   /// Step 6: polygons.

@@ -12,6 +12,8 @@
 
 namespace foothold::terrain_segmentation {
 
+class GapTest;
+
 struct GrownRegion {
   std::vector<uint32_t> points;   // indices into the grown cloud
   Plane plane;                    // least-squares plane of those points, normal toward +z
@@ -31,7 +33,9 @@ class RegionGrower {
   /// of the plane's; the estimate is updated as points join. Only points with eligible[i]
   /// take part, less those at the foot of a steep face rising beside them (the centroid of
   /// their neighbours with a normal 5 mm above that of their eligible ones: a riser's foot,
-  /// which would put the tread's back into the riser). Then (absorb_fragments) each region,
+  /// which would put the tread's back into the riser). With max_gap_m, a link longer than
+  /// it (xy) counts, in growing and in the adjacency of fragments, only where returns of the
+  /// surface lie along it (not over a crack). Then (absorb_fragments) each region,
   /// largest first, takes in the adjacent fragments (grown regions under an eighth of its
   /// size) whose points lie (nine in ten) within max_plane_distance_m of its plane and whose
   /// neighbourhood centroids (8 in 10) lie within fragment_centroid_distance_m of it. Then
@@ -49,7 +53,8 @@ class RegionGrower {
 
  private:
   void absorb_fragments(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
-                        const std::vector<Eigen::Vector3f>& centroid, std::vector<GrownRegion>* regions,
+                        const std::vector<Eigen::Vector3f>& centroid, const GapTest& gap,
+                        std::vector<GrownRegion>* regions,
                         std::vector<int>* labels) const;
   void split_creases(const std::vector<Eigen::Vector3f>& points, const Neighborhoods& neighbors,
                      std::vector<GrownRegion>* regions, std::vector<int>* labels) const;
