@@ -26,6 +26,7 @@ step_cost: 0.1                 # cost of each step taken (reward of a trimmed st
 max_slope_rad: 0.4363323129985824   # 25 deg: steeper faces make atlas-sim fall
 yaw_sector_rad: 0.39269908169872414 # width of one piecewise-linear sin/cos sector
 timeout_s: 0.15                # deadline per request (most walking plans are proven in under 65 ms)
+threads: 2                     # the best-first phase dives on both cores (same plan as 1 thread; faster when a core is free)
 # The service: the task executor stamps each request with the moment its re-plan asked for
 # regions; a plan is due budget_s after that, so a slow segmentation shortens the planner's
 # deadline (never below min_timeout_s) and the re-plan stays within the 200 ms goal.

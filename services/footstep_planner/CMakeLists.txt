@@ -13,7 +13,7 @@ target_include_directories(foothold_footstep_planner PUBLIC "${CMAKE_CURRENT_SOU
 target_include_directories(foothold_footstep_planner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(foothold_footstep_planner
   PUBLIC Eigen3::Eigen foothold_common
-  PRIVATE nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json ${OpenCV_LIBS} Threads::Threads)
 
 # The DRC message conversion on its own, so the task executor can reuse it.
 add_library(foothold_footstep_planner_lcm src/lcm_convert.cpp)

@@ -4,7 +4,9 @@
 // Then requests recorded in a DRC LIDAR walk (tests/footstep_planner/data/walk_lidar),
 // planned as the service plans them (config/footstep_planner.yaml, its deadline) and once
 // with a long deadline, to show the nodes that proving takes.
-// usage: footstep-planner-bench [repeats] [data dir] [name filter] [lens|rounded] [deadline_s]
+// usage: footstep-planner-bench [repeats] [data dir] [name filter] [lens|rounded] [deadline_s] [threads]
+// (cpu_p50 is the process CPU time over all threads; "helper" the share of nodes solved on
+// helper threads)
 #include "foothold/common/config.hpp"
 #include "foothold/footstep_planner/io.hpp"
 #include "foothold/footstep_planner/params_config.hpp"
@@ -57,10 +59,10 @@ Figures measure(const Problem& problem, const PlannerParams& params, int repeats
 
 void print(const char* name, size_t regions, const Figures& f) {
   const std::string why = f.plan.message.substr(0, 60);
-  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %4ld %9.2f %9.2f %9.2f  %s\n", name, regions,
+  std::printf("%-34s %4zu %-10s %3zu %10.4f %8.5f %7ld %5.1f %4ld %9.2f %9.2f %9.2f %6.2f  %s\n", name, regions,
               status_name(f.plan.status), f.plan.steps.size(), f.plan.cost, f.plan.gap, f.plan.nodes,
               f.plan.nodes ? double(f.plan.qp_iterations) / f.plan.nodes : 0.0, f.plan.qp_failures, f.p50, f.p95,
-              f.cpu_p50, why.c_str());
+              f.cpu_p50, f.plan.nodes ? double(f.plan.helper_nodes) / f.plan.nodes : 0.0, why.c_str());
 }
 
 // The robot has taken the plan's first step: the stance is the other start foot and step 1.
@@ -84,8 +86,9 @@ int main(int argc, char** argv) {
   params.rounded_reach = argc > 4 && std::string(argv[4]) == "rounded";
   // A longer deadline than the 1 s default shows how many nodes proving takes.
   params.timeout_s = argc > 5 ? std::atof(argv[5]) : 1.0;
-  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
-              "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
+  params.threads = argc > 6 ? std::atoi(argv[6]) : params.threads;
+  std::printf("%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s %6s\n", "problem (max 10 steps)", "regs", "status", "n", "cost",
+              "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50", "helper");
   using scenes::Named;
   std::vector<Named> problems = scenes::benchmark_set();
   problems.push_back({"peak pallet 0.3 m, up", scenes::peak_pallet(0.3, false)});
@@ -102,8 +105,8 @@ int main(int argc, char** argv) {
       print("  re-plan after 1 step, cold", n.problem.regions.size(), cold);
     }
   }
-  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",
-              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s %6s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",
+              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50", "helper");
   PlannerParams ihmc = params;
   ihmc.max_steps = 40;
   ihmc.timeout_s = 2.0;
@@ -121,10 +124,11 @@ int main(int argc, char** argv) {
 
   PlannerParams walk = params_from_config(foothold::Config::load(FOOTHOLD_PLANNER_CONFIG));
   walk.max_steps = 6;  // what the executor asked for in every request of the walk
+  walk.threads = params.threads;
   PlannerParams walk_long = walk;
   walk_long.timeout_s = 10.0;
-  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s\n", "LIDAR walk request (6 steps)", "regs", "status",
-              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50");
+  std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s %6s\n", "LIDAR walk request (6 steps)", "regs", "status",
+              "n", "cost", "gap", "nodes", "it/qp", "fail", "p50_ms", "p95_ms", "cpu_p50", "helper");
   std::vector<std::filesystem::path> requests;
   for (const auto& entry : std::filesystem::directory_iterator(FOOTHOLD_WALK_DATA_DIR))
     if (entry.is_directory()) requests.push_back(entry.path());

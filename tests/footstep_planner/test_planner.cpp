@@ -1,5 +1,7 @@
 // The planner on synthetic terrain: every returned plan is checked by independent_check,
 // which shares no code with the planner's own validator.
+#include "foothold/common/config.hpp"
+#include "foothold/footstep_planner/params_config.hpp"
 #include "foothold/footstep_planner/planner.hpp"
 #include "foothold/footstep_planner/scenes.hpp"
 #include "independent_check.hpp"
@@ -473,4 +475,63 @@ TEST(Planner, SideStepAndStairsAreProvenWithinTighterNodeBudgets) {
   const Plan up = proven(scenes::stairs(4, 0.15, false), 1.1091, nullptr);
   EXPECT_EQ(up.steps.size(), 9u);
   EXPECT_LE(up.nodes, 2900);
+}
+
+TEST(Planner, TwoThreadsProveTheSameOptimaAsOneAndAlwaysTheSamePlan) {
+  // The best-first phase on two (or more) threads runs in rounds whose dives prune against
+  // the incumbent as the round began, and their plans and open nodes are merged in the
+  // nodes' order: the plan, cost and node count must not depend on which thread solved
+  // what, nor on how many threads there are, and the optimum must be one thread's (within
+  // the 0.1 % gap both prove) within a few per cent more nodes.
+  struct Case {
+    const char* what;
+    Problem problem;
+  };
+  const Case cases[] = {{"stairs up", scenes::stairs(4, 0.15, false)},
+                        {"stairs down", scenes::stairs(4, 0.15, true)},
+                        {"tilted blocks", scenes::tilted_blocks(10 * M_PI / 180)}};
+  for (const Case& c : cases) {
+    PlannerParams params = test_params();
+    params.timeout_s = 30.0;
+    params.threads = 1;
+    const Plan one = plan_footsteps(c.problem, params);
+    ASSERT_EQ(one.status, PlanStatus::kOptimal) << c.what << ": " << one.message;
+    EXPECT_EQ(one.helper_nodes, 0) << c.what;
+    std::vector<Plan> many;
+    for (int threads : {2, 2, 3}) {
+      params.threads = threads;
+      many.push_back(plan_footsteps(c.problem, params));
+      const Plan& plan = many.back();
+      expect_reaches_goal(c.problem, params, plan);
+      EXPECT_EQ(plan.status, PlanStatus::kOptimal) << c.what << ": " << plan.message;
+      EXPECT_NEAR(plan.cost, one.cost, one.cost * params.relative_gap) << c.what;
+      EXPECT_LE(plan.nodes, one.nodes * 105 / 100) << c.what;
+      // The helper threads did part of the work (how much depends on the machine's load).
+      EXPECT_GT(plan.helper_nodes, 0) << c.what << ", " << threads << " threads";
+    }
+    for (const Plan& plan : many) {
+      EXPECT_EQ(plan.cost, many[0].cost) << c.what;
+      EXPECT_EQ(plan.nodes, many[0].nodes) << c.what;
+      EXPECT_EQ(plan.qp_iterations, many[0].qp_iterations) << c.what;
+      ASSERT_EQ(plan.steps.size(), many[0].steps.size()) << c.what;
+      for (size_t i = 0; i < plan.steps.size(); ++i) {
+        EXPECT_EQ(plan.steps[i].region_index, many[0].steps[i].region_index) << c.what << ", step " << i;
+        EXPECT_EQ(plan.steps[i].p_W, many[0].steps[i].p_W) << c.what << ", step " << i;
+        EXPECT_EQ(plan.steps[i].rpy_rad, many[0].steps[i].rpy_rad) << c.what << ", step " << i;
+      }
+    }
+  }
+}
+
+TEST(Planner, ThreadsComeFromTheConfigAndAreChecked) {
+  EXPECT_EQ(PlannerParams().threads, 2);
+  EXPECT_EQ(params_from_config(foothold::Config::parse("threads: 1\n", "planner.yaml")).threads, 1);
+  for (const char* bad : {"threads: 0\n", "threads: 17\n"}) {
+    try {
+      params_from_config(foothold::Config::parse(bad, "planner.yaml"));
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const foothold::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("threads"), std::string::npos) << e.what();
+    }
+  }
 }

@@ -41,6 +41,8 @@ PlannerParams params_from_config(const Config& c) {
   p.approach_unreachable_goal = c.get<bool>("approach_unreachable_goal", p.approach_unreachable_goal);
   p.horizon_steps = c.get<int>("horizon_steps", p.horizon_steps);
   p.window_steps = c.get<int>("window_steps", p.window_steps);
+  p.threads = c.get<int>("threads", p.threads);
+  if (p.threads < 1 || p.threads > 16) c.fail("threads", "expected 1..16");
   if (p.horizon_steps < 1 || p.horizon_steps > 40) c.fail("horizon_steps", "expected 1..40");
   if (p.window_steps < 3 || p.window_steps > 20) c.fail("window_steps", "expected 3..20");
   if (p.min_width_m >= p.max_width_m) c.fail("max_width_m", "must exceed min_width_m");

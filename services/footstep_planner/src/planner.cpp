@@ -1,5 +1,6 @@
 // The fast exact path: branch-and-bound over each step's (region, yaw sector), one banded
-// QP per node; depth-first until the first valid plan, then best-bound first with dives.
+// QP per node; depth-first until the first valid plan, then best-bound first with dives
+// (on PlannerParams::threads threads, in rounds whose result does not depend on timing).
 //
 // Model (Deits & Tedrake 2014, with our sector construction). Per step j: x, y, z, yaw θ
 // and the rotation variables (c, s) that stand for (cos θ, sin θ).
@@ -37,12 +38,17 @@
 #include "internal.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <condition_variable>
+#include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 namespace foothold::footstep_planner {
 namespace {
@@ -87,6 +93,7 @@ struct Node {
   std::vector<Assignment> assigned;  // a prefix, and perhaps the final step's region
   double lower_bound = -kInf;
   std::shared_ptr<const ParentStart> parent;  // null at a root
+  long order = 0;  // when it was opened, in the rounds of search_window (breaks ties in the bound)
 };
 
 struct SubProblem {
@@ -1383,10 +1390,199 @@ struct WindowResult {
   bool proven = false;     // optimal within params.relative_gap over the window's steps
 };
 
+// What one dive of a parallel round did (DiverPool): its plan, if it found one cheaper than
+// the round's incumbent, the siblings it left open and its counts.
+struct DiveOutcome {
+  std::vector<Node> siblings;
+  bool found = false;
+  double cost = kInf;
+  bool reaches = false;
+  std::vector<PlannedStep> steps;
+  long nodes = 0, iterations = 0, failures = 0;
+  double open_bound = kInf;
+  bool timed_out = false;
+  bool by_helper = false;  // delivered by a helper thread
+};
+
+// One searcher of a window: a Search (the window's own, or a copy for a helper thread), its
+// QP and scratch, the incumbent its dives prune against, and what it solved and left open.
+struct Diver {
+  explicit Diver(Search& s) : search(s) {}
+  Search& search;
+  BandedQp qp;
+  std::vector<Assignment> kids;
+  std::vector<double> start;
+  double incumbent = kInf;
+  bool reaches = false;  // the incumbent's final stance is at the goal (or the goal is on no region)
+  std::vector<PlannedStep> best;
+  double open_bound = kInf;  // smallest lower bound of a node left unresolved
+  bool timed_out = false;
+  long nodes = 0, iterations = 0, failures = 0;
+  // In a parallel round: the dive's task state (2 once another diver delivered the same
+  // dive: this one may stop) and where the dive's outcome goes.
+  const std::atomic<int>* cancel = nullptr;
+  DiveOutcome out;
+};
+
+// Open nodes taken per round of the parallel best-first phase (search_window). Each round's
+// dives prune against the incumbent as the round began, so a larger round may solve nodes
+// that a plan found during it would have pruned; a smaller one synchronises the threads
+// more often (most dives end at their first node: on the stairs 8 dives solved 6.2 QPs).
+// Measured on the bench's stairs, blocks and 7 x 4 stones with 1, 4, 8, 16, 32 and 64: the
+// same node counts within 0.4 % (blocks 1 439-1 445).
+constexpr size_t kRoundNodes = 16;
+
+// Dives of the parallel rounds of search_window: on the calling thread (with the window's
+// Search) and on threads − 1 helper threads, each with its own copy of the Search (whose
+// caches hold only functions of their keys). run() dives from every node of a round, each
+// on whichever diver takes it first, and returns once every dive is delivered. A dive's
+// outcome is a function of its node and the round alone, so when a helper is slow (on a
+// loaded machine it may wait a scheduler slice mid-dive) the calling thread dives from the
+// same node itself and whichever finishes first delivers; the other stops at its next node
+// and its work is not counted. Helpers start with the first round of at least `start_at`
+// nodes: a small search ends before a thread would have paid for its start.
+class DiverPool {
+ public:
+  using DiveFn = std::function<void(Diver&, Node)>;  // dives, siblings into d.out.siblings
+  DiverPool(Search& search, int threads, size_t start_at, DiveFn dive)
+      : search_(search), threads_(std::max(1, threads)), start_at_(std::max<size_t>(2, start_at)), dive_(std::move(dive)) {
+    divers_.push_back(std::make_unique<Diver>(search));
+  }
+  DiverPool(const DiverPool&) = delete;
+  DiverPool& operator=(const DiverPool&) = delete;
+  ~DiverPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    started_.notify_all();
+    for (std::thread& t : threads_running_) t.join();
+  }
+
+  /// Dives from every node, pruning against `incumbent` (and what each dive finds), with
+  /// the last two regions chosen first when `final_first`; outcome i is node i's.
+  void run(std::vector<Node> nodes, double incumbent, bool reaches, bool final_first, std::vector<DiveOutcome>* outcomes) {
+    auto round = std::make_shared<Round>();
+    const size_t count = nodes.size();
+    round->nodes = std::move(nodes);
+    round->incumbent = incumbent;
+    round->reaches = reaches;
+    round->final_first = final_first;
+    round->outcomes = outcomes;
+    round->state.reset(new std::atomic<int>[count]);
+    for (size_t i = 0; i < count; ++i) round->state[i] = 0;
+    if (count >= start_at_ && threads_running_.empty())
+      for (int t = 1; t < threads_; ++t) launch();
+    if (!threads_running_.empty()) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        current_ = round;
+        ++generation_;
+      }
+      started_.notify_all();
+    }
+    Diver& own = *divers_[0];
+    take(own, *round);
+    // Dives still running elsewhere: wait a little (a running helper ends a typical dive in
+    // well under a millisecond), then dive from the node here too.
+    for (size_t i = 0; i < count; ++i) {
+      const auto waited = Clock::now();
+      while (round->state[i].load() != 2 && Clock::now() - waited < std::chrono::microseconds(200))
+        std::this_thread::yield();
+      if (round->state[i].load() != 2) execute(own, *round, i);
+    }
+    while (round->delivered.load() != count) std::this_thread::yield();
+    std::lock_guard<std::mutex> lock(mutex_);
+    current_.reset();
+  }
+
+  const std::vector<std::unique_ptr<Diver>>& divers() const { return divers_; }
+
+ private:
+  struct Round {
+    std::vector<Node> nodes;
+    double incumbent = kInf;
+    bool reaches = false, final_first = false;
+    std::vector<DiveOutcome>* outcomes = nullptr;
+    std::unique_ptr<std::atomic<int>[]> state;  // per node: 0 free, 1 taken, 2 delivered
+    std::atomic<size_t> next{0}, delivered{0};
+  };
+
+  // Dives from the round's nodes nobody has taken yet.
+  void take(Diver& d, Round& round) {
+    for (size_t i; (i = round.next.fetch_add(1)) < round.nodes.size();) {
+      int free = 0;
+      if (round.state[i].compare_exchange_strong(free, 1)) execute(d, round, i);
+    }
+  }
+  // Dives from node i and delivers the outcome unless another diver did first.
+  void execute(Diver& d, Round& round, size_t i) {
+    d.out.siblings.clear();
+    d.nodes = d.iterations = d.failures = 0;
+    d.open_bound = kInf;
+    d.timed_out = false;
+    d.incumbent = round.incumbent;
+    d.reaches = round.reaches;
+    d.search.set_final_first(round.final_first);
+    d.cancel = &round.state[i];
+    dive_(d, round.nodes[i]);
+    d.cancel = nullptr;
+    DiveOutcome& o = d.out;
+    o.found = d.incumbent < round.incumbent;
+    if (o.found) {
+      o.cost = d.incumbent;
+      o.reaches = d.reaches;
+      o.steps = std::move(d.best);
+    }
+    o.nodes = d.nodes;
+    o.iterations = d.iterations;
+    o.failures = d.failures;
+    o.open_bound = d.open_bound;
+    o.timed_out = d.timed_out;
+    o.by_helper = &d != divers_[0].get();
+    if (round.state[i].exchange(2) == 2) return;  // delivered by another diver
+    std::swap((*round.outcomes)[i], o);
+    round.delivered.fetch_add(1);
+  }
+  void launch() {
+    searches_.push_back(std::make_unique<Search>(search_));
+    divers_.push_back(std::make_unique<Diver>(*searches_.back()));
+    Diver& d = *divers_.back();
+    threads_running_.emplace_back([this, &d] {
+      long seen = 0;
+      while (true) {
+        std::shared_ptr<Round> round;
+        {
+          std::unique_lock<std::mutex> lock(mutex_);
+          started_.wait(lock, [&] { return stop_ || generation_ != seen; });
+          if (stop_) return;
+          seen = generation_;
+          round = current_;
+        }
+        if (round) take(d, *round);
+      }
+    });
+  }
+
+  Search& search_;
+  const int threads_;
+  const size_t start_at_;
+  DiveFn dive_;
+  std::vector<std::unique_ptr<Search>> searches_;
+  std::vector<std::unique_ptr<Diver>> divers_;
+  std::vector<std::thread> threads_running_;
+  std::mutex mutex_;
+  std::condition_variable started_;
+  std::shared_ptr<Round> current_;
+  long generation_ = 0;
+  bool stop_ = false;
+};
+
 // The branch-and-bound proper. Phase 1 gives each sub-problem (lead foot, number of
 // steps), most promising root bound first, a depth-first search with a node budget, so that a plan reaching the goal is found before
 // the weak bounds of the short sub-problems are explored; phase 2 is best-first with dives
-// over every node phase 1 left open, so the search stays complete.
+// over every node phase 1 left open, so the search stays complete. With params.threads > 1
+// phase 2 runs in rounds on that many threads (see the round loop below).
 WindowResult search_window(const Problem& problem, const PlannerParams& params, const std::vector<Region>& regions,
                            Search& search, int min_steps, bool goal_on_region, const std::vector<PlannedStep>* previous,
                            Clock::time_point deadline, bool prove) {
@@ -1399,15 +1595,12 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     for (int n = min_steps; n <= params.max_steps; ++n) subs.push_back({lead, n, -kInf, {}});
   }
 
-  BandedQp qp;
-  double incumbent = kInf;
-  bool incumbent_reaches = false;
-  std::vector<PlannedStep> best_steps;
-  double open_bound = kInf;  // smallest lower bound of a node left unresolved
-  bool timed_out = false;
-  auto cutoff = [&] {
+  Diver main(search);
+  BandedQp& qp = main.qp;
+  auto cutoff_of = [&](double incumbent) {
     return std::isfinite(incumbent) ? incumbent - std::max(1e-6, params.relative_gap * std::abs(incumbent)) : kInf;
   };
+  auto cutoff = [&] { return cutoff_of(main.incumbent); };
   auto out_of_time = [&] { return Clock::now() >= deadline; };
   // No plan of this window can cost more than this: every step moves at most reach_max,
   // so each displacement, the goal miss and the yaw errors are bounded. A node whose dual
@@ -1424,25 +1617,24 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       10.0 * (params.step_cost * n_max + n_max * (3.0 * w_rel * 4.0 * (reach + 1.0) * (reach + 1.0) + w_yaw * yaw_span * yaw_span) +
               2.0 * (2.0 * std::max(params.goal_weights[0], params.goal_weights[1]) * d0 * d0 + params.goal_weights[5] * yaw_span * yaw_span)) +
       1.0;
-  auto node_cutoff = [&] { return std::min(cutoff(), cost_cap); };
 
-  auto try_leaf = [&](const SubProblem& sp, const std::vector<Assignment>& as, const std::vector<double>& v,
+  auto try_leaf = [&](Diver& d, const SubProblem& sp, const std::vector<Assignment>& as, const std::vector<double>& v,
                       double cost) {
-    std::vector<PlannedStep> steps = search.extract(sp, as, v);
+    std::vector<PlannedStep> steps = d.search.extract(sp, as, v);
     const std::string why = validate_plan_on(regions, problem, params, steps, 1e-6);
     if (!why.empty()) {
-      open_bound = std::min(open_bound, cost);
+      d.open_bound = std::min(d.open_bound, cost);
       return;
     }
-    if (cost < incumbent) {
-      incumbent = cost;
-      incumbent_reaches = !goal_on_region || goal_miss_m(problem, steps) <= params.goal_tolerance_m;
-      best_steps = std::move(steps);
+    if (cost < d.incumbent) {
+      d.incumbent = cost;
+      d.reaches = !goal_on_region || goal_miss_m(problem, steps) <= params.goal_tolerance_m;
+      d.best = std::move(steps);
       // Choosing the goal stance's regions first only pays once the goal is known to be
       // reachable: when it is not, the search must close every node, and the final steps'
       // many candidate regions multiply them (a stairs stance with no way on: proven in
       // 29 ms in step order, 1.36 s final-first).
-      if (prove && goal_on_region && incumbent_reaches) search.set_final_first(true);
+      if (prove && goal_on_region && d.reaches) d.search.set_final_first(true);
     }
   };
 
@@ -1462,9 +1654,9 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
         if (sp.lead != rest.front().foot || sp.n != n) continue;
         sp.seed = seed;
         if (search.build(sp, seed, qp) && qp.solve(cost_cap - search.constant()) == QpResult::kOptimal) {
-          ++plan.nodes;
-          plan.qp_iterations += qp.iterations();
-          try_leaf(sp, seed, qp.solution(), qp.objective() + search.constant());
+          ++main.nodes;
+          main.iterations += qp.iterations();
+          try_leaf(main, sp, seed, qp.solution(), qp.objective() + search.constant());
         }
       }
     }
@@ -1483,75 +1675,80 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       continue;
     }
     const QpResult res = qp.solve(cost_cap - search.constant());
-    ++plan.nodes;
-    plan.qp_iterations += qp.iterations();
+    ++main.nodes;
+    main.iterations += qp.iterations();
     sp.root_bound = res == QpResult::kOptimal ? qp.objective() + search.constant() : qp.lower_bound() + search.constant();
     sp.root_bound = std::max(sp.root_bound, search.goal_bound());
     if (res == QpResult::kInfeasible || res == QpResult::kCutoff) sp.root_bound = kInf;
-    if (res == QpResult::kNotConverged) ++plan.qp_failures;
+    if (res == QpResult::kNotConverged) ++main.failures;
   }
 
-  auto worse = [](const Node& a, const Node& b) { return a.lower_bound > b.lower_bound; };
-  std::vector<Assignment> kids;
-  std::vector<double> start;
-  // Follows a node's best child down to a leaf; the siblings go to `pending` (a heap when
-  // `heap`). Returns the nodes solved.
-  auto dive = [&](Node node, std::vector<Node>& pending, bool heap) {
+  // Ties in the bound go to the node opened first, so the order is a function of the nodes.
+  auto worse = [](const Node& a, const Node& b) {
+    return a.lower_bound > b.lower_bound || (a.lower_bound == b.lower_bound && a.order > b.order);
+  };
+  // Follows a node's best child down to a leaf, pruning against d's incumbent; the siblings
+  // go to `pending` (a heap when `heap`). Returns the nodes solved.
+  auto dive = [&](Diver& d, Node node, std::vector<Node>& pending, bool heap) {
+    Search& s = d.search;
     long solved = 0;
     while (true) {
       if (out_of_time()) {
-        timed_out = true;
-        open_bound = std::min(open_bound, node.lower_bound);
+        d.timed_out = true;
+        d.open_bound = std::min(d.open_bound, node.lower_bound);
         return solved;
       }
+      // Another diver delivered this dive of a parallel round first (DiverPool).
+      if (d.cancel && d.cancel->load(std::memory_order_relaxed) == 2) return solved;
       const SubProblem& sp = subs[node.problem];
-      if (!search.build(sp, node.assigned, qp, node_cutoff())) return solved;
+      const double node_cutoff = std::min(cutoff_of(d.incumbent), cost_cap);
+      if (!s.build(sp, node.assigned, d.qp, node_cutoff)) return solved;
       // A child's QP differs from its parent's in one step's rows: it starts from the
       // parent's steps and final multipliers (BandedQp::warm_start).
       if (node.parent) {
-        search.start_from(node.parent->pose, sp.n, &start);
-        qp.warm_start(start, &node.parent->iterate);
+        s.start_from(node.parent->pose, sp.n, &d.start);
+        d.qp.warm_start(d.start, &node.parent->iterate);
       }
-      const double c = search.constant();
+      const double c = s.constant();
       // Only a leaf's solution becomes a plan; an inner node needs only its bound, which its
       // QP proves within kNodeStopGap of the optimum sooner than it converges.
-      const bool leaf = search.leaf();
-      const QpResult res = qp.solve(node_cutoff() - c, leaf ? 0.0 : kNodeStopGap);
-      ++plan.nodes;
+      const bool leaf = s.leaf();
+      const QpResult res = d.qp.solve(node_cutoff - c, leaf ? 0.0 : kNodeStopGap);
+      ++d.nodes;
       ++solved;
-      plan.qp_iterations += qp.iterations();
+      d.iterations += d.qp.iterations();
       if (res == QpResult::kInfeasible || res == QpResult::kCutoff) return solved;
       if (res == QpResult::kNotConverged) {
         // The QP's own fallbacks failed: keep its dual bound so the gap stays honest.
-        ++plan.qp_failures;
-        const double lb = std::max(qp.lower_bound() + c, search.goal_bound());
-        if (lb < cutoff()) open_bound = std::min(open_bound, lb);
+        ++d.failures;
+        const double lb = std::max(d.qp.lower_bound() + c, s.goal_bound());
+        if (lb < cutoff_of(d.incumbent)) d.open_bound = std::min(d.open_bound, lb);
         return solved;
       }
       // A child's plans are among its parent's: the parent's bound holds too.
-      const double proven = leaf ? qp.objective() : qp.lower_bound();
-      const double value = std::max({proven + c, search.goal_bound(), node.lower_bound});
-      if (value >= cutoff()) return solved;
-      const int k = search.branch_index(sp, node.assigned);
+      const double proven = leaf ? d.qp.objective() : d.qp.lower_bound();
+      const double value = std::max({proven + c, s.goal_bound(), node.lower_bound});
+      if (value >= cutoff_of(d.incumbent)) return solved;
+      const int k = s.branch_index(sp, node.assigned);
       if (k < 0) {
-        try_leaf(sp, node.assigned, qp.solution(), qp.objective() + c);
+        try_leaf(d, sp, node.assigned, d.qp.solution(), d.qp.objective() + c);
         return solved;
       }
-      search.children(sp, node.assigned, k, qp.solution(), &kids);
-      if (kids.empty()) return solved;
+      s.children(sp, node.assigned, k, d.qp.solution(), &d.kids);
+      if (d.kids.empty()) return solved;
       {
         auto parent = std::make_shared<ParentStart>();
-        search.poses(qp.solution(), sp.n, &parent->pose);
-        qp.save_iterate(&parent->iterate);
+        s.poses(d.qp.solution(), sp.n, &parent->pose);
+        d.qp.save_iterate(&parent->iterate);
         node.parent = std::move(parent);
       }
-      for (size_t i = kids.size() - 1; i >= 1; --i) {
+      for (size_t i = d.kids.size() - 1; i >= 1; --i) {
         Node sibling{node.problem, node.assigned, value, node.parent};
-        sibling.assigned[k] = kids[i];
+        sibling.assigned[k] = d.kids[i];
         pending.push_back(std::move(sibling));
         if (heap) std::push_heap(pending.begin(), pending.end(), worse);
       }
-      node.assigned[k] = kids[0];
+      node.assigned[k] = d.kids[0];
       node.lower_bound = value;
     }
   };
@@ -1564,42 +1761,102 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
   int tried_after_reaching = 0;
   for (int i : order) {
     Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound, {}};
-    if (timed_out || root.lower_bound >= cutoff() || (incumbent_reaches && ++tried_after_reaching > 2)) {
+    if (main.timed_out || root.lower_bound >= cutoff() || (main.reaches && ++tried_after_reaching > 2)) {
       open.push_back(std::move(root));
       continue;
     }
     std::vector<Node> stack{std::move(root)};
     long budget = 30 + 6L * subs[i].n;
-    while (!stack.empty() && budget > 0 && !timed_out) {
+    while (!stack.empty() && budget > 0 && !main.timed_out) {
       Node node = std::move(stack.back());
       stack.pop_back();
       if (node.lower_bound >= cutoff()) continue;
-      const bool reached_before = incumbent_reaches;
-      budget -= dive(std::move(node), stack, false);
-      if (incumbent_reaches && !reached_before) break;
+      const bool reached_before = main.reaches;
+      budget -= dive(main, std::move(node), stack, false);
+      if (main.reaches && !reached_before) break;
     }
     for (Node& rest : stack) open.push_back(std::move(rest));
   }
   // Without `prove` (a window towards a corridor waypoint) phase 1's plan is enough.
-  if (!prove && std::isfinite(incumbent)) {
-    for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
+  if (!prove && std::isfinite(main.incumbent)) {
+    for (const Node& rest : open) main.open_bound = std::min(main.open_bound, rest.lower_bound);
     open.clear();
   }
-  std::make_heap(open.begin(), open.end(), worse);
-  while (!open.empty() && !timed_out) {
-    std::pop_heap(open.begin(), open.end(), worse);
-    Node node = std::move(open.back());
-    open.pop_back();
-    if (node.lower_bound >= cutoff()) {
-      open.clear();  // every other open node is worse still
-      break;
+  if (params.threads <= 1) {
+    std::make_heap(open.begin(), open.end(), worse);
+    while (!open.empty() && !main.timed_out) {
+      std::pop_heap(open.begin(), open.end(), worse);
+      Node node = std::move(open.back());
+      open.pop_back();
+      if (node.lower_bound >= cutoff()) {
+        open.clear();  // every other open node is worse still
+        break;
+      }
+      dive(main, std::move(node), open, true);
     }
-    dive(std::move(node), open, true);
+  } else if (!open.empty()) {
+    // Rounds: the kRoundNodes best open nodes are dived from by whichever thread is free,
+    // each dive pruning against the incumbent as the round began (and what the dive finds
+    // itself); then, in the nodes' order, a dive's plan replaces the incumbent only if
+    // strictly cheaper and its open siblings join the heap. A dive's work is then a
+    // function of the round, not of the thread that ran it or of timing, so the plan, cost
+    // and node count are the same on every run and with any number of threads (only a
+    // deadline cuts a search differently). The price: a plan found in a round prunes the
+    // round's other dives only from the next round on.
+    DiverPool pool(search, params.threads, kRoundNodes,
+                   [&](Diver& d, Node node) { dive(d, std::move(node), d.out.siblings, false); });
+    std::vector<Node> batch;
+    std::vector<DiveOutcome> outcomes(kRoundNodes);
+    long order_next = 0;
+    for (Node& node : open) node.order = order_next++;
+    std::make_heap(open.begin(), open.end(), worse);
+    while (!open.empty() && !main.timed_out) {
+      batch.clear();
+      while (!open.empty() && batch.size() < kRoundNodes) {
+        std::pop_heap(open.begin(), open.end(), worse);
+        Node node = std::move(open.back());
+        open.pop_back();
+        if (node.lower_bound >= cutoff()) {
+          open.clear();  // every other open node is worse still
+          break;
+        }
+        batch.push_back(std::move(node));
+      }
+      if (batch.empty()) break;
+      const size_t count = batch.size();
+      pool.run(std::move(batch), main.incumbent, main.reaches, prove && goal_on_region && main.reaches, &outcomes);
+      batch = std::vector<Node>();
+      for (size_t i = 0; i < count; ++i) {
+        DiveOutcome& o = outcomes[i];
+        if (o.found && o.cost < main.incumbent) {
+          main.incumbent = o.cost;
+          main.reaches = o.reaches;
+          main.best = std::move(o.steps);
+        }
+        main.nodes += o.nodes;
+        main.iterations += o.iterations;
+        main.failures += o.failures;
+        main.open_bound = std::min(main.open_bound, o.open_bound);
+        main.timed_out = main.timed_out || o.timed_out;
+        if (o.by_helper) plan.helper_nodes += o.nodes;
+        for (Node& sibling : o.siblings) {
+          sibling.order = order_next++;
+          open.push_back(std::move(sibling));
+          std::push_heap(open.begin(), open.end(), worse);
+        }
+      }
+    }
   }
-  for (const Node& rest : open) open_bound = std::min(open_bound, rest.lower_bound);
+  for (const Node& rest : open) main.open_bound = std::min(main.open_bound, rest.lower_bound);
+  const double incumbent = main.incumbent;
+  const double open_bound = main.open_bound;
+  const bool timed_out = main.timed_out;
+  plan.nodes += main.nodes;
+  plan.qp_iterations += main.iterations;
+  plan.qp_failures += main.failures;
   out.timed_out = timed_out;
   plan.cost = std::isfinite(incumbent) ? incumbent : 0.0;
-  plan.steps = best_steps;
+  plan.steps = main.best;
   if (std::isfinite(incumbent)) {
     const double lb = std::min(open_bound, incumbent);
     plan.gap = std::max(0.0, (incumbent - lb) / std::max(1e-9, std::abs(incumbent)));
@@ -1885,6 +2142,7 @@ Plan solve_chained(const Problem& problem, const PlannerParams& params, const st
       plan.nodes += w.nodes;
       plan.qp_iterations += w.qp_iterations;
       plan.qp_failures += w.qp_failures;
+      plan.helper_nodes += w.helper_nodes;
       if (!w.steps.empty()) break;
       reach_m = std::min(reach_m, remaining) * 0.5;
     }
@@ -2014,6 +2272,7 @@ Plan solve_guided(const Problem& problem, const PlannerParams& params, const std
     plan.nodes += w.nodes;
     plan.qp_iterations += w.qp_iterations;
     plan.qp_failures += w.qp_failures;
+    plan.helper_nodes += w.helper_nodes;
     const Problem before = window;
     const size_t kept_before = steps.size();
     bool kept = false;
@@ -2202,6 +2461,7 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
     guided.nodes += one.nodes;
     guided.qp_iterations += one.qp_iterations;
     guided.qp_failures += one.qp_failures;
+    guided.helper_nodes += one.helper_nodes;
     plan = std::move(guided);
     return finish(plan.status, "");
   }
@@ -2209,6 +2469,7 @@ Plan plan_footsteps(const Problem& problem, const PlannerParams& params, const s
   chained.nodes += one.nodes;
   chained.qp_iterations += one.qp_iterations;
   chained.qp_failures += one.qp_failures;
+  chained.helper_nodes += one.helper_nodes;
   plan = std::move(chained);
   return finish(plan.status, "");
 }

@@ -122,6 +122,10 @@ struct PlannerParams {
   bool approach_unreachable_goal = false;
   /// Relative optimality gap at which the search stops and calls the plan optimal.
   double relative_gap = 1e-3;
+  /// Threads of the branch-and-bound's best-first phase. With 2 or more it runs in rounds
+  /// whose result (plan, cost, nodes) does not depend on thread timing or on how many
+  /// threads there are; 1 searches on the calling thread alone, in the order of one thread.
+  int threads = 2;
 };
 
 enum class PlanStatus { kOptimal, kFeasible, kInfeasible, kTimeout };
@@ -151,6 +155,7 @@ struct Plan {
   long nodes = 0;                  ///< branch-and-bound nodes solved
   long qp_iterations = 0;          ///< interior-point iterations over all nodes
   long qp_failures = 0;            ///< node QPs that did not converge (their dual bound was kept)
+  long helper_nodes = 0;           ///< of `nodes`, those solved on helper threads (PlannerParams::threads)
 };
 
 }  // namespace foothold::footstep_planner
