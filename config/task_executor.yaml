@@ -17,6 +17,7 @@ planning:                      # how regions become a footstep-plan request
   max_step_dz_m: 0.26
   recovery_min_step_width_m: 0.16  # (soles 1 cm apart side by side) standing after walking.recovery_after_failures failed re-plans: step widths
   recovery_max_step_width_m: 0.47  # within these (atlas-bridge rejects beyond 0.14-0.48 m, atlas-sim falls beyond 0.10-0.50; nominal 0.18-0.38)
+  recovery_max_forward_step_m: 0.38  # and forward reach (atlas-bridge 0.40, atlas-sim 0.45; nominal 0.35)
 
 walking:
   commit_margin_s: 0.05        # commit at least this long before the swing foot lands

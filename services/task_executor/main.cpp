@@ -55,6 +55,8 @@ te::SequenceDefaults load_defaults(const foothold::Config& config) {
   p.step_height_m = config.get<double>("planning.step_height_m", p.step_height_m);
   p.recovery_min_step_width_m = config.get<double>("planning.recovery_min_step_width_m", p.recovery_min_step_width_m);
   p.recovery_max_step_width_m = config.get<double>("planning.recovery_max_step_width_m", p.recovery_max_step_width_m);
+  p.recovery_max_forward_step_m =
+      config.get<double>("planning.recovery_max_forward_step_m", p.recovery_max_forward_step_m);
   p.max_step_distance_m = config.get<double>("planning.max_step_distance_m", p.max_step_distance_m);
   p.max_step_dz_m = config.get<double>("planning.max_step_dz_m", p.max_step_dz_m);
   auto& w = d.walking;

@@ -373,6 +373,8 @@ TEST(BridgeOptions, ShippedLimitsNestBetweenPlannerAndRobot) {
   EXPECT_LE(planner_yaw, bridge.max_yaw_change_rad);
   EXPECT_GE(recovery_min, bridge.min_width_m);
   EXPECT_LE(recovery_max, bridge.max_width_m);
+  EXPECT_GE(executor.get<double>("planning.recovery_max_forward_step_m", 0.0), planner.get<double>("max_forward_m", 1.0));
+  EXPECT_LE(executor.get<double>("planning.recovery_max_forward_step_m", 1.0), bridge.max_forward_m);
   EXPECT_LE(executor.get<double>("planning.max_step_dz_m", 1.0), bridge.max_step_up_m);
 
   EXPECT_LE(bridge.max_forward_m, sim.get<double>("reach.max_forward_m", 0.0));

@@ -369,7 +369,7 @@ TEST(ContinuousWalking, PlansThatGoNowhereAreNotCommitted) {
 // Standing where no plan fits the nominal step widths (one foot 0.34 m ahead beside a
 // crack on the lab course): after recovery_after_failures failed re-plans in a row the
 // requests ask for more of the legs' reach; a committed plan brings the nominal widths back.
-TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
+TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepLimits) {
   FakeStack stack;
   ContinuousWalkTask task("walk", {3.0, 0.0}, 0.3, PlanningOptions{}, recovering_after(3));
   start_standing(task, stack);
@@ -384,6 +384,7 @@ TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
     const bool recovering = attempt >= 3;
     EXPECT_NEAR(params.min_step_width, recovering ? 0.16 : 0.18, 1e-6);
     EXPECT_NEAR(params.max_step_width, recovering ? 0.47 : 0.38, 1e-6);
+    EXPECT_NEAR(params.max_forward_step, recovering ? 0.38 : 0.35, 1e-6);
     stack.replies[stack.plan_requests.back().utime] = attempt < 5 ? no_plan : two_step_plan(0.0, false);
     tick(task, stack);
   }
@@ -393,6 +394,7 @@ TEST(ContinuousWalking, StandingStuckPlansWithTheRecoveryStepWidths) {
   tick(task, stack);
   ASSERT_EQ(stack.plan_requests.size(), 7u);
   EXPECT_NEAR(stack.plan_requests.back().params.max_step_width, 0.38, 1e-6) << "walking again: nominal widths";
+  EXPECT_NEAR(stack.plan_requests.back().params.max_forward_step, 0.35, 1e-6) << "walking again: nominal reach";
 }
 
 TEST(ContinuousWalking, AFallEndsTheWalkWithItsReason) {

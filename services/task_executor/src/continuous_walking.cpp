@@ -173,10 +173,12 @@ void ContinuousWalkTask::on_regions(Stack& stack, const foothold::planar_region_
       consecutive_failures_ >= walking_.recovery_after_failures) {
     options.min_step_width_m = std::min(options.min_step_width_m, options.recovery_min_step_width_m);
     options.max_step_width_m = std::max(options.max_step_width_m, options.recovery_max_step_width_m);
+    options.max_forward_step_m = std::max(options.max_forward_step_m, options.recovery_max_forward_step_m);
     if (consecutive_failures_ == walking_.recovery_after_failures) {
       stack.say("standing after " + std::to_string(consecutive_failures_) +
                 " failed re-plans: planning with step widths " + std::to_string(options.min_step_width_m) + " to " +
-                std::to_string(options.max_step_width_m) + " m");
+                std::to_string(options.max_step_width_m) + " m and steps up to " +
+                std::to_string(options.max_forward_step_m) + " m forward");
     }
   }
   stack.request_plan(make_plan_request(event_.expected, lead_right, goal_W, std::move(iris), options,

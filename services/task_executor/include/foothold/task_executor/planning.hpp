@@ -42,6 +42,10 @@ struct PlanningOptions {
   // leaves one foot 0.34 m ahead beside a crack can have no next step within 0.18-0.38 m.
   double recovery_min_step_width_m = 0.16;  // soles 0.15 m wide: 1 cm apart side by side
   double recovery_max_step_width_m = 0.47;
+  // ... and forward reach (atlas-bridge 0.40, atlas-sim topples beyond 0.45): a stance at the
+  // back of a lab row-10 block, 21 cm from the next row's tops, is a 0.355 m step from them
+  // once the 5 cm obstacle margin stands behind them.
+  double recovery_max_forward_step_m = 0.38;
   double nom_forward_step_m = 0.25;
   double max_forward_step_m = 0.35;
   double nom_upward_step_m = 0.25;
