@@ -47,6 +47,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -1782,17 +1783,25 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     for (const Node& rest : open) main.open_bound = std::min(main.open_bound, rest.lower_bound);
     open.clear();
   }
+  // The best open node of the heap, or none once the heap is empty or its best cannot beat
+  // the cutoff (every other open node is worse still: the heap is emptied).
+  auto pop_best = [&]() -> std::optional<Node> {
+    if (open.empty()) return std::nullopt;
+    std::pop_heap(open.begin(), open.end(), worse);
+    Node node = std::move(open.back());
+    open.pop_back();
+    if (node.lower_bound >= cutoff()) {
+      open.clear();
+      return std::nullopt;
+    }
+    return node;
+  };
   if (params.threads <= 1) {
     std::make_heap(open.begin(), open.end(), worse);
-    while (!open.empty() && !main.timed_out) {
-      std::pop_heap(open.begin(), open.end(), worse);
-      Node node = std::move(open.back());
-      open.pop_back();
-      if (node.lower_bound >= cutoff()) {
-        open.clear();  // every other open node is worse still
-        break;
-      }
-      dive(main, std::move(node), open, true);
+    while (!main.timed_out) {
+      std::optional<Node> node = pop_best();
+      if (!node) break;
+      dive(main, std::move(*node), open, true);
     }
   } else if (!open.empty()) {
     // Rounds: the kRoundNodes best open nodes are dived from by whichever thread is free,
@@ -1812,15 +1821,10 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     std::make_heap(open.begin(), open.end(), worse);
     while (!open.empty() && !main.timed_out) {
       batch.clear();
-      while (!open.empty() && batch.size() < kRoundNodes) {
-        std::pop_heap(open.begin(), open.end(), worse);
-        Node node = std::move(open.back());
-        open.pop_back();
-        if (node.lower_bound >= cutoff()) {
-          open.clear();  // every other open node is worse still
-          break;
-        }
-        batch.push_back(std::move(node));
+      while (batch.size() < kRoundNodes) {
+        std::optional<Node> node = pop_best();
+        if (!node) break;
+        batch.push_back(std::move(*node));
       }
       if (batch.empty()) break;
       const size_t count = batch.size();
