@@ -36,6 +36,7 @@
 #include "foothold/common/validate.hpp"
 #include "foothold/footstep_planner/lcm_convert.hpp"
 #include "foothold/footstep_planner/params_config.hpp"
+#include "foothold/task_executor/stack.hpp"
 
 namespace {
 
@@ -198,10 +199,13 @@ int main(int argc, char** argv) {
     {
       const fp::FootPose& l = problem.start_left;
       const fp::FootPose& r = problem.start_right;
-      const Eigen::Vector3d mid = 0.5 * (l.p_W + r.p_W);
-      const double yaw = l.yaw_rad + 0.5 * foothold::wrap_angle(r.yaw_rad - l.yaw_rad);  // the executor's stance frame
-      segment_args << std::setprecision(6) << " --up 0,0,1 --stance " << mid.x() << ',' << mid.y() << ',' << mid.z() << ','
-                   << yaw;
+      foothold::task_executor::Stance stance;  // the frame the executor sent with its request
+      stance.left_W = foothold::make_isometry(l.p_W.x(), l.p_W.y(), l.p_W.z(), 0, 0, l.yaw_rad);
+      stance.right_W = foothold::make_isometry(r.p_W.x(), r.p_W.y(), r.p_W.z(), 0, 0, r.yaw_rad);
+      const Eigen::Isometry3d X_WS = stance.frame_W();
+      const Eigen::Vector3d& o = X_WS.translation();
+      segment_args << std::setprecision(6) << " --up 0,0,1 --stance " << o.x() << ',' << o.y() << ',' << o.z() << ','
+                   << foothold::yaw_of(X_WS.linear());
       // The walking overlay holds only what differs from the service's own config.
       std::optional<Eigen::Vector3d> sensor_P;
       for (const char* file : {"walking/terrain_segmentation.yaml", "terrain_segmentation.yaml"}) {

@@ -215,7 +215,7 @@ std::vector<Eigen::Vector2d> grown_halfplanes(const std::vector<Eigen::Vector2d>
 // most max_face_m: a block tilted on a stack leans out only along its own side face (the
 // stack under it is square to the base). Taking the whole height cut 10 cm off the rear of
 // the lab course's row-11 top beside a block tilted 0.37 m above it (its face leans out
-// 3.6 cm), and a foot squeezed onto the 27 cm left hit the row-12 block in front on lift-off.
+// 3.6 cm): 27 cm of the 39 cm top were left, too little for the wider obstacle margin in front.
 std::vector<double> overhangs(const Surface& top, const Surface& base, const std::vector<Eigen::Vector2d>& raised,
                               double max_face_m) {
   std::vector<double> out(raised.size(), 0.0);
