@@ -84,10 +84,11 @@ class GapTest {
       : points_(points), eligible_(eligible), neighbors_(neighbors),
         min_link_sq_(static_cast<float>(max_gap_m * max_gap_m)), max_distance_(max_distance),
         enabled_(max_gap_m > 0) {}
-  bool enabled() const { return enabled_; }
-  // off_surface(k): point k's distance from the surface the link lies on.
+  // off_surface(k): point k's distance from the surface the link lies on. Every link is
+  // bridged while the test is off (max_gap_m 0).
   template <typename OffSurface>
   bool bridged(uint32_t from, uint32_t to, OffSurface&& off_surface) const {
+    if (!enabled_) return true;
     const Eigen::Vector2f a = points_[from].head<2>(), b = points_[to].head<2>();
     const float length_sq = (b - a).squaredNorm();
     if (length_sq <= min_link_sq_) return true;
@@ -144,7 +145,7 @@ void list_adjacent(const std::vector<uint32_t>& members, int r, const std::vecto
     for (int j = 0; j < count; ++j) {
       const int b = label[ids[j]];
       if (b < 0 || b == r || listed[b] == r) continue;
-      if (gap.enabled() && !gap.bridged(m, ids[j])) continue;
+      if (!gap.bridged(m, ids[j])) continue;
       listed[b] = r;
       adjacent->push_back(b);
     }
@@ -429,16 +430,9 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
   std::vector<Eigen::Vector3f> smoothed;
   if (options_.smooth_normals) {
     smoothed.resize(n);
-    const uint8_t* is_eligible = eligible.data();
     parallel_for(n, threads_, 4096, [&](std::size_t begin, std::size_t end, int) {
       for (std::size_t i = begin; i < end; ++i) {
-        if (!is_eligible[i]) continue;
-        Eigen::Vector3f sum = normals[i];
-        const uint32_t* ids = neighbors.of(i);
-        for (int j = 0; j < neighbors.size_of(i); ++j) {
-          if (is_eligible[ids[j]]) sum += normals[ids[j]];
-        }
-        smoothed[i] = sum.normalized();
+        if (eligible[i]) smoothed[i] = neighborhood_centroid(normals, &eligible, neighbors, i).normalized();
       }
     });
   }
@@ -516,9 +510,7 @@ std::vector<GrownRegion> RegionGrower::grow(const std::vector<Eigen::Vector3f>& 
         const uint32_t candidate = open[j];
         if (std::abs(plane.distance(points[candidate])) >= max_distance) continue;
         if (grow_normal[candidate].dot(plane.normal) < min_cos) continue;
-        if (gap.enabled() && !gap.bridged(current, candidate, [&](uint32_t k) { return plane.distance(points[k]); })) {
-          continue;
-        }
+        if (!gap.bridged(current, candidate, [&](uint32_t k) { return plane.distance(points[k]); })) continue;
         closed[candidate] = 1;
         members.push_back(candidate);
         estimator.add(points[candidate]);
