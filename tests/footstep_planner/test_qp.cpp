@@ -159,3 +159,41 @@ TEST(BandedQp, StopGapGivesAProvenBoundWithinTheGapInFewerIterations) {
   EXPECT_GE(early.lower_bound(), full.objective() - 1e-3 * std::abs(full.objective()));
   EXPECT_LT(early.iterations(), full.iterations());
 }
+
+TEST(BandedQp, VariablesNothingCouplesAreSolvedApart) {
+  // x1 and x3 appear in no row and no cross term (a node's z on a chosen plane, its (c, s)
+  // on a chosen chord): x1 = 2 from its own square, x3 = 0. x0 and x2 are coupled:
+  // min (x0-3)² + (x2+1)² + (x0-x2)² s.t. x0 <= 1 -> x0 = 1, x2 = 0, value 6.
+  BandedQp qp;
+  qp.reset(4, 3);
+  qp.add_square(form({{1, 1.0}}, -2.0), 1.0);
+  qp.add_diagonal(3, 1.0);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{2, 1.0}}, 1.0), 1.0);
+  qp.add_square(form({{0, 1.0}, {2, -1.0}}, 0.0), 1.0);
+  qp.add_constraint(form({{0, 1.0}}, -1.0));
+  ASSERT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  const auto v = qp.solution();
+  ASSERT_EQ(v.size(), 4u);
+  EXPECT_NEAR(v[0], 1.0, 1e-6);
+  EXPECT_NEAR(v[1], 2.0, 1e-12);
+  EXPECT_NEAR(v[2], 0.0, 1e-6);
+  EXPECT_EQ(v[3], 0.0);
+  EXPECT_NEAR(qp.objective(), 6.0, 1e-6);
+  EXPECT_LE(qp.lower_bound(), qp.objective() + 1e-6);
+  EXPECT_GE(qp.lower_bound(), 6.0 - 1e-4);
+  // The same with x1's square shifted: the bound must move with the isolated part too.
+  BandedQp shifted;
+  shifted.reset(4, 3);
+  shifted.add_square(form({{1, 1.0}}, -2.0), 1.0);
+  shifted.add_linear(1, 2.0);  // (x1-2)² + 2 x1: minimiser 1, value 1 + 2 = 3
+  shifted.add_diagonal(3, 1.0);
+  shifted.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  shifted.add_square(form({{2, 1.0}}, 1.0), 1.0);
+  shifted.add_square(form({{0, 1.0}, {2, -1.0}}, 0.0), 1.0);
+  shifted.add_constraint(form({{0, 1.0}}, -1.0));
+  ASSERT_EQ(shifted.solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  EXPECT_NEAR(shifted.solution()[1], 1.0, 1e-12);
+  EXPECT_NEAR(shifted.objective(), 9.0, 1e-6);
+  EXPECT_NEAR(shifted.lower_bound(), 9.0, 1e-4);
+}

@@ -27,9 +27,11 @@ void BandedQp::reset(int n, int bandwidth) {
   h_.assign(static_cast<size_t>(n) * (bw_ + 1), 0.0);
   q_.assign(n, 0.0);
   constant_ = 0.0;
-  rows_.clear();
+  row_ptr_.assign(1, 0);
+  ridx_.clear();
+  rcoef_.clear();
+  rconst_.clear();
   tags_.clear();
-  h_factored_ = false;
   warm_ = false;
   warm_from_ = nullptr;
 }
@@ -65,54 +67,122 @@ void BandedQp::add_linear(int i, double coef) { q_[i] += coef; }
 void BandedQp::add_diagonal(int i, double value) { band(h_, i, i) += value; }
 
 void BandedQp::add_constraint(const LinearForm& form, int tag) {
-  rows_.push_back(form);
-  tags_.push_back(tag);
   // Ascending indices let the Newton matrix be accumulated without index tests.
-  LinearForm& f = rows_.back();
-  for (int a = 1; a < f.size; ++a)
-    for (int b = a; b > 0 && f.idx[b - 1] > f.idx[b]; --b) {
-      std::swap(f.idx[b - 1], f.idx[b]);
-      std::swap(f.coef[b - 1], f.coef[b]);
+  int idx[LinearForm::kMaxTerms];
+  double coef[LinearForm::kMaxTerms];
+  for (int a = 0; a < form.size; ++a) {
+    idx[a] = form.idx[a];
+    coef[a] = form.coef[a];
+    for (int b = a; b > 0 && idx[b - 1] > idx[b]; --b) {
+      std::swap(idx[b - 1], idx[b]);
+      std::swap(coef[b - 1], coef[b]);
     }
-  if (f.size > 0 && f.idx[f.size - 1] - f.idx[0] > bw_) throw std::logic_error("BandedQp: constraint outside the band");
+  }
+  if (form.size > 0 && idx[form.size - 1] - idx[0] > bw_) throw std::logic_error("BandedQp: constraint outside the band");
+  ridx_.insert(ridx_.end(), idx, idx + form.size);
+  rcoef_.insert(rcoef_.end(), coef, coef + form.size);
+  row_ptr_.push_back(static_cast<int>(ridx_.size()));
+  rconst_.push_back(form.constant);
+  tags_.push_back(tag);
+}
+
+void BandedQp::compact() {
+  // A variable that no row and no off-diagonal of H couples is its own problem:
+  // v_i = -q_i / H_ii. The rest keep their order (so the band's arithmetic stays in the
+  // same order) and each compact row's envelope starts at its first coupled column.
+  std::vector<int>& coupled = compact_of_;
+  coupled.assign(n_, 0);
+  for (int t : ridx_) coupled[t] = 1;
+  for (int i = 0; i < n_; ++i)
+    for (int k = std::max(0, i - bw_); k < i; ++k)
+      if (h_[i * (bw_ + 1) + (k - i + bw_)] != 0.0) coupled[i] = coupled[k] = 1;
+  live_.clear();
+  isolated_objective_ = 0.0;
+  for (int i = 0; i < n_; ++i) {
+    if (coupled[i]) {
+      coupled[i] = static_cast<int>(live_.size());
+      live_.push_back(i);
+    } else {
+      coupled[i] = -1;
+      const double hii = h_[i * (bw_ + 1) + bw_];
+      if (!(hii > 0.0)) throw std::logic_error("BandedQp: H is not positive definite");
+      if (q_[i] != 0.0) isolated_objective_ -= 0.5 * q_[i] * q_[i] / hii;
+    }
+  }
+  nc_ = static_cast<int>(live_.size());
+  first_.resize(nc_);
+  for (int c = 0; c < nc_; ++c) first_[c] = c;
+  for (int c = 0; c < nc_; ++c) {
+    const int i = live_[c];
+    for (int k = std::max(0, i - bw_); k < i; ++k)
+      if (h_[i * (bw_ + 1) + (k - i + bw_)] != 0.0) {
+        first_[c] = compact_of_[k];
+        break;
+      }
+  }
+  cidx_.resize(ridx_.size());
+  const int m = static_cast<int>(rconst_.size());
+  for (int r = 0; r < m; ++r) {
+    const int b = row_ptr_[r], e = row_ptr_[r + 1];
+    for (int t = b; t < e; ++t) cidx_[t] = compact_of_[ridx_[t]];
+    if (e > b)
+      for (int t = b; t < e; ++t) first_[cidx_[t]] = std::min(first_[cidx_[t]], cidx_[b]);
+  }
+  env_ptr_.resize(nc_ + 1);
+  env_off_.resize(nc_);
+  env_ptr_[0] = 0;
+  for (int c = 0; c < nc_; ++c) {
+    env_ptr_[c + 1] = env_ptr_[c] + (c - first_[c] + 1);
+    env_off_[c] = env_ptr_[c] - first_[c];
+  }
+  hc_.assign(env_ptr_[nc_], 0.0);
+  qc_.resize(nc_);
+  for (int c = 0; c < nc_; ++c) {
+    const int i = live_[c];
+    qc_[c] = q_[i];
+    for (int k = std::max(0, i - bw_); k <= i; ++k) {
+      const double hik = h_[i * (bw_ + 1) + (k - i + bw_)];
+      if (hik != 0.0 || k == i) env(hc_, c, compact_of_[k]) = hik;
+    }
+  }
 }
 
 bool BandedQp::factor(std::vector<double>& m) {
-  // Row pointers into the band (row[k] = L(i, k)): the same arithmetic in the same order as
-  // band(), without its index computation in the inner loops.
-  double* base = m.data() + bw_;  // base + i * bw_ is row i
-  for (int j = 0; j < n_; ++j) {
-    double* rj = base + j * bw_;
-    double d = rj[j];
-    for (int k = std::max(0, j - bw_); k < j; ++k) d -= rj[k] * rj[k];
-    if (!(d > 0.0)) return false;
-    d = std::sqrt(d);
-    rj[j] = d;
-    const int i1 = std::min(n_ - 1, j + bw_);
-    for (int i = j + 1; i <= i1; ++i) {
-      double* ri = base + i * bw_;
-      double sum = ri[j];
-      for (int k = std::max(0, i - bw_); k < j; ++k) sum -= ri[k] * rj[k];
-      ri[j] = sum / d;
+  // Row by row (L(i, j) for j < i, then L(i, i)); each entry's sum runs over the columns
+  // both rows' envelopes hold, in ascending order: the banded Cholesky's arithmetic on its
+  // non-zero entries, in the same order.
+  double* base = m.data();
+  for (int i = 0; i < nc_; ++i) {
+    double* li = base + env_off_[i];
+    const int fi = first_[i];
+    for (int j = fi; j < i; ++j) {
+      const double* lj = base + env_off_[j];
+      double sum = li[j];
+      for (int k = std::max(fi, first_[j]); k < j; ++k) sum -= li[k] * lj[k];
+      li[j] = sum / lj[j];
     }
+    double d = li[i];
+    for (int k = fi; k < i; ++k) d -= li[k] * li[k];
+    if (!(d > 0.0)) return false;
+    li[i] = std::sqrt(d);
   }
   return true;
 }
 
 void BandedQp::back_solve(const std::vector<double>& l, double* x) {
-  const double* base = l.data() + bw_;  // base + i * bw_ is row i: row[k] = L(i, k)
-  for (int i = 0; i < n_; ++i) {
-    const double* row = base + i * bw_;
+  const double* base = l.data();
+  for (int i = 0; i < nc_; ++i) {
+    const double* row = base + env_off_[i];
     double sum = x[i];
-    for (int k = std::max(0, i - bw_); k < i; ++k) sum -= row[k] * x[k];
+    for (int k = first_[i]; k < i; ++k) sum -= row[k] * x[k];
     x[i] = sum / row[i];
   }
-  // Lᵀ by rows of L (contiguous in the band storage) rather than by its strided columns.
-  for (int i = n_ - 1; i >= 0; --i) {
-    const double* row = base + i * bw_;
+  // Lᵀ by rows of L (contiguous in the envelope) rather than by its strided columns.
+  for (int i = nc_ - 1; i >= 0; --i) {
+    const double* row = base + env_off_[i];
     x[i] /= row[i];
     const double xi = x[i];
-    for (int k = std::max(0, i - bw_); k < i; ++k) x[k] -= row[k] * xi;
+    for (int k = first_[i]; k < i; ++k) x[k] -= row[k] * xi;
   }
 }
 
@@ -121,20 +191,20 @@ void BandedQp::back_solve(const std::vector<double>& l, double* x) {
 // The bound is also maximised along the ray t·λ (closed form): on an infeasible node λ
 // grows along a Farkas direction and that maximum diverges, which certifies infeasibility.
 double BandedQp::dual_value(const std::vector<double>& lambda) {
-  tmp_.assign(n_, 0.0);
+  tmp_.assign(nc_, 0.0);
   double c_lambda = 0.0;
-  for (size_t r = 0; r < rows_.size(); ++r) {
-    const LinearForm& f = rows_[r];
-    for (int k = 0; k < f.size; ++k) tmp_[f.idx[k]] += lambda[r] * f.coef[k];
-    c_lambda += lambda[r] * f.constant;
+  const int m = static_cast<int>(rconst_.size());
+  for (int r = 0; r < m; ++r) {
+    for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) tmp_[cidx_[t]] += lambda[r] * rcoef_[t];
+    c_lambda += lambda[r] * rconst_[r];
   }
   std::vector<double>& z = rhs_;
   z.assign(tmp_.begin(), tmp_.end());
   back_solve(h_chol_, z.data());
   double a = 0.0, qz = 0.0;
-  for (int i = 0; i < n_; ++i) {
+  for (int i = 0; i < nc_; ++i) {
     a += tmp_[i] * z[i];
-    qz += q_[i] * z[i];
+    qz += qc_[i] * z[i];
   }
   const double base = constant_ - 0.5 * q_hinv_q_;
   const double at_lambda = base - qz - 0.5 * a + c_lambda;
@@ -145,23 +215,36 @@ double BandedQp::dual_value(const std::vector<double>& lambda) {
 }
 
 QpResult BandedQp::solve(double cutoff, double stop_gap) {
-  const int m = static_cast<int>(rows_.size());
+  const int m = static_cast<int>(rconst_.size());
   const double inf = std::numeric_limits<double>::infinity();
   iterations_ = 0;
   lower_bound_ = -inf;
   objective_ = inf;
-  if (!h_factored_) {
-    h_chol_ = h_;
-    if (!factor(h_chol_)) throw std::logic_error("BandedQp: H is not positive definite");
-    h_factored_ = true;
-  }
+  compact();
+  const int n = nc_;
+  h_chol_ = hc_;
+  if (!factor(h_chol_)) throw std::logic_error("BandedQp: H is not positive definite");
+  // The full solution: compact variables from the iterate, the others at their minimiser.
+  auto expand = [&](QpResult result) {
+    v_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      const int c = compact_of_[i];
+      v_[i] = c >= 0 ? vc_[c] : -q_[i] / h_[i * (bw_ + 1) + bw_];
+    }
+    return result;
+  };
   // Start from the unconstrained minimiser with slacks pushed away from zero.
-  v_.assign(q_.begin(), q_.end());
-  for (double& x : v_) x = -x;
-  back_solve(h_chol_, v_.data());
+  vc_.assign(qc_.begin(), qc_.end());
+  for (double& x : vc_) x = -x;
+  back_solve(h_chol_, vc_.data());
   q_hinv_q_ = 0.0;
-  for (int i = 0; i < n_; ++i) q_hinv_q_ -= q_[i] * v_[i];
-  if (warm_) v_ = v_start_;
+  for (int i = 0; i < n_; ++i) {
+    const int c = compact_of_[i];
+    q_hinv_q_ -= c >= 0 ? q_[i] * vc_[c] : q_[i] * (-q_[i] / h_[i * (bw_ + 1) + bw_]);
+  }
+  const double constant = constant_ + isolated_objective_;
+  if (warm_)
+    for (int c = 0; c < n; ++c) vc_[c] = v_start_[live_[c]];
   const QpIterate* from = warm_ ? warm_from_ : nullptr;
   warm_ = false;
   warm_from_ = nullptr;
@@ -175,7 +258,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   // 6.5, a cold start 6.8; floors of 1e-3 stalled (13 per node).
   size_t p = 0;
   for (int r = 0; r < m; ++r) {
-    const double slack = -rows_[r].eval(v_.data());
+    const double slack = -row_eval(r, vc_.data());
     s_[r] = std::max(slack, 0.0) + 0.1;
     if (from && tags_[r] >= 0) {
       while (p < from->tags.size() && from->tags[p] < tags_[r]) ++p;
@@ -185,15 +268,15 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
         ++p;
       }
     }
-    b_norm = std::max(b_norm, std::abs(rows_[r].constant));
+    b_norm = std::max(b_norm, std::abs(rconst_[r]));
   }
   double q_norm = 1.0;
   for (double x : q_) q_norm = std::max(q_norm, std::abs(x));
 
   rp_.resize(m);
-  rd_.resize(n_);
+  rd_.resize(n);
   w_.resize(m);
-  dv_.resize(n_);
+  dv_.resize(n);
   ds_.resize(m);
   dl_.resize(m);
   ds_aff_.resize(m);
@@ -201,33 +284,47 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   av_.resize(m);
   rc_.resize(m);
   inv_s_.resize(m);
+  tmp_.resize(n);
   std::vector<double>& ds_aff = ds_aff_;
   std::vector<double>& dl_aff = dl_aff_;
   std::vector<double>& av = av_;
   std::vector<double>& rc = rc_;
+  std::vector<double>& v = vc_;
+  const double* hc = hc_.data();
 
   const int kMaxIterations = 60;
   const double huge = std::isfinite(cutoff) ? cutoff : 1e10;
   for (int it = 0; it < kMaxIterations; ++it) {
     iterations_ = it + 1;
-    // Residuals.
+    // Residuals. H v by the envelope's rows (the lower part and the diagonal) and then
+    // its columns (the upper part), so each entry's sum runs in ascending column order.
     double vhv = 0.0, qv = 0.0;
-    for (int i = 0; i < n_; ++i) {
+    for (int i = 0; i < n; ++i) {
+      const double* row = hc + env_off_[i];
       double sum = 0.0;
-      for (int k = std::max(0, i - bw_); k <= std::min(n_ - 1, i + bw_); ++k) {
-        const double hik = k <= i ? h_[i * (bw_ + 1) + (k - i + bw_)] : h_[k * (bw_ + 1) + (i - k + bw_)];
-        sum += hik * v_[k];
-      }
-      vhv += v_[i] * sum;
-      qv += q_[i] * v_[i];
-      rd_[i] = sum + q_[i];
+      for (int k = first_[i]; k <= i; ++k) sum += row[k] * v[k];
+      rd_[i] = sum;
+    }
+    for (int i = 0; i < n; ++i) {
+      const double* row = hc + env_off_[i];
+      const double vi = v[i];
+      for (int k = first_[i]; k < i; ++k) rd_[k] += row[k] * vi;
+    }
+    for (int i = 0; i < n; ++i) {
+      vhv += v[i] * rd_[i];
+      qv += qc_[i] * v[i];
+      rd_[i] += qc_[i];
     }
     double rp_max = 0.0, mu = 0.0;
     for (int r = 0; r < m; ++r) {
-      const LinearForm& f = rows_[r];
-      for (int k = 0; k < f.size; ++k) rd_[f.idx[k]] += lam_[r] * f.coef[k];
-      av[r] = f.eval(v_.data()) - f.constant;  // a·v
-      rp_[r] = av[r] + f.constant + s_[r];      // a·v + s - b with b = -constant
+      const double lr = lam_[r];
+      double eval = rconst_[r];
+      for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) {
+        rd_[cidx_[t]] += lr * rcoef_[t];
+        eval += rcoef_[t] * v[cidx_[t]];
+      }
+      av[r] = eval - rconst_[r];                // a·v
+      rp_[r] = av[r] + rconst_[r] + s_[r];      // a·v + s - b with b = -constant
       rp_max = std::max(rp_max, std::abs(rp_[r]));
       mu += s_[r] * lam_[r];
     }
@@ -235,24 +332,25 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     // lower_bound_ is proven; a point this close to feasible with an objective this close
     // to it says the bound is within stop_gap of the optimum (a node's bound needs no more).
     if (stop_gap > 0.0 && it >= 2 && rp_max <= 1e-6 * b_norm) {
-      const double obj = constant_ + qv + 0.5 * vhv;
+      const double obj = constant + qv + 0.5 * vhv;
       if (obj - lower_bound_ <= stop_gap * std::max(1.0, std::abs(obj))) {
         objective_ = obj;
-        return QpResult::kOptimal;
+        return expand(QpResult::kOptimal);
       }
     }
     double rd_max = 0.0;
-    for (double x : rd_) rd_max = std::max(rd_max, std::abs(x));
+    for (int i = 0; i < n; ++i) rd_max = std::max(rd_max, std::abs(rd_[i]));
     if (rp_max <= 1e-8 * b_norm && rd_max <= 1e-8 * q_norm && mu <= 1e-10) {
-      double obj = constant_;
-      for (int i = 0; i < n_; ++i) {
-        obj += q_[i] * v_[i];
-        for (int k = std::max(0, i - bw_); k < i; ++k) obj += h_[i * (bw_ + 1) + (k - i + bw_)] * v_[i] * v_[k];
-        obj += 0.5 * h_[i * (bw_ + 1) + bw_] * v_[i] * v_[i];
+      double obj = constant;
+      for (int i = 0; i < n; ++i) {
+        const double* row = hc + env_off_[i];
+        obj += qc_[i] * v[i];
+        for (int k = first_[i]; k < i; ++k) obj += row[k] * v[i] * v[k];
+        obj += 0.5 * row[i] * v[i] * v[i];
       }
       objective_ = obj;
       lower_bound_ = std::max(lower_bound_, std::min(obj, dual_value(lam_)));
-      return QpResult::kOptimal;
+      return expand(QpResult::kOptimal);
     }
 
     // Newton matrix H + Aᵀ W A, W = λ / s.
@@ -261,16 +359,16 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
       w_[r] = lam_[r] * inv_s_[r];
     }
     // Assembled again rather than copied when the factorisation fails (rarely): the copy
-    // cost every iteration a pass over the band.
+    // cost every iteration a pass over the envelope.
     auto assemble = [&] {
-      kkt_ = h_;
+      kkt_.assign(hc_.begin(), hc_.end());
       double* kkt = kkt_.data();
       for (int r = 0; r < m; ++r) {
-        const LinearForm& f = rows_[r];
-        for (int a = 0; a < f.size; ++a) {
-          double* row = kkt + f.idx[a] * bw_ + bw_;  // band(i, k) = kkt[i*(bw+1) + k - i + bw]
-          const double wa = w_[r] * f.coef[a];
-          for (int b = 0; b <= a; ++b) row[f.idx[b]] += wa * f.coef[b];
+        const int b0 = row_ptr_[r], e0 = row_ptr_[r + 1];
+        for (int a = b0; a < e0; ++a) {
+          double* row = kkt + env_off_[cidx_[a]];
+          const double wa = w_[r] * rcoef_[a];
+          for (int b = b0; b <= a; ++b) row[cidx_[b]] += wa * rcoef_[b];
         }
       }
     };
@@ -285,29 +383,27 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
       bool factored = false;
       for (double shift = 1e-10 * std::max(1.0, diag_max); shift < 1e-2 * std::max(1.0, diag_max) && !factored; shift *= 100.0) {
         assemble();
-        for (int i = 0; i < n_; ++i) band(kkt_, i, i) += shift;
+        for (int i = 0; i < n; ++i) env(kkt_, i, i) += shift;
         factored = factor(kkt_);
       }
       if (!factored) {
         lower_bound_ = std::max(lower_bound_, dual_value(lam_));
-        if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
-        return QpResult::kNotConverged;
+        if (lower_bound_ >= huge) return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
+        return expand(QpResult::kNotConverged);
       }
     }
 
     auto direction = [&](const std::vector<double>& rcomp, std::vector<double>& ds,
                          std::vector<double>& dl) {
-      for (int i = 0; i < n_; ++i) dv_[i] = -rd_[i];
+      for (int i = 0; i < n; ++i) dv_[i] = -rd_[i];
       for (int r = 0; r < m; ++r) {
         const double t = w_[r] * rp_[r] - rcomp[r] * inv_s_[r];
-        const LinearForm& f = rows_[r];
-        for (int k = 0; k < f.size; ++k) dv_[f.idx[k]] -= t * f.coef[k];
+        for (int k = row_ptr_[r]; k < row_ptr_[r + 1]; ++k) dv_[cidx_[k]] -= t * rcoef_[k];
       }
       back_solve(kkt_, dv_.data());
       for (int r = 0; r < m; ++r) {
-        const LinearForm& f = rows_[r];
         double adv = 0.0;
-        for (int k = 0; k < f.size; ++k) adv += f.coef[k] * dv_[f.idx[k]];
+        for (int k = row_ptr_[r]; k < row_ptr_[r + 1]; ++k) adv += rcoef_[k] * dv_[cidx_[k]];
         dl[r] = w_[r] * (adv + rp_[r]) - rcomp[r] * inv_s_[r];
         ds[r] = -rp_[r] - adv;
       }
@@ -340,17 +436,17 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     lam_full_.resize(m);
     for (int r = 0; r < m; ++r) lam_full_[r] = std::max(0.0, lam_[r] + dl_[r]);
     lower_bound_ = std::max(lower_bound_, dual_value(lam_full_));
-    if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
+    if (lower_bound_ >= huge) return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
     const double alpha = std::min(1.0, 0.99 * max_step(ds_, dl_));
-    for (int i = 0; i < n_; ++i) v_[i] += alpha * dv_[i];
+    for (int i = 0; i < n; ++i) v[i] += alpha * dv_[i];
     for (int r = 0; r < m; ++r) {
       s_[r] = std::max(s_[r] + alpha * ds_[r], 1e-300);
       lam_[r] = std::max(lam_[r] + alpha * dl_[r], 1e-300);
     }
   }
   lower_bound_ = std::max(lower_bound_, dual_value(lam_));
-  if (lower_bound_ >= huge) return std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible;
-  return QpResult::kNotConverged;
+  if (lower_bound_ >= huge) return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
+  return expand(QpResult::kNotConverged);
 }
 
 }  // namespace foothold::footstep_planner

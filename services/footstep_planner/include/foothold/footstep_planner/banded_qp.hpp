@@ -3,7 +3,11 @@
 // with H positive definite and banded (half bandwidth `bandwidth`) and A sparse by rows.
 // Written by hand rather than calling Ipopt because a node QP must take tens of
 // microseconds (see footstep-planner-bench): the footstep chain makes H + AᵀWA banded, so
-// each Newton step is one O(n·bw²) banded Cholesky.
+// each Newton step is one banded Cholesky. The solve works on a compact copy: variables no
+// row and no off-diagonal of H touch (a node's z on a chosen plane, its (c, s) on a chosen
+// sector's chord) are solved in closed form and left out, and the factorisation keeps only
+// each row's envelope (from its first coupled column), so a step whose region and sector
+// are chosen costs its three live variables, not six.
 #pragma once
 
 #include <vector>
@@ -71,29 +75,49 @@ class BandedQp {
   /// Best proven lower bound on the optimum (weak duality); +inf when infeasible.
   double lower_bound() const { return lower_bound_; }
   int iterations() const { return iterations_; }
-  int num_constraints() const { return static_cast<int>(rows_.size()); }
+  int num_constraints() const { return static_cast<int>(rconst_.size()); }
 
  private:
   double& band(std::vector<double>& m, int i, int k) { return m[i * (bw_ + 1) + (k - i + bw_)]; }
-  bool factor(std::vector<double>& m);                        // in place, L Lᵀ
-  void back_solve(const std::vector<double>& l, double* x);   // x <- (L Lᵀ)⁻¹ x
+  // Envelope storage of a symmetric matrix over the compact variables: row k holds
+  // columns first_[k]..k at env_ptr_[k].
+  double& env(std::vector<double>& m, int k, int j) { return m[env_off_[k] + j]; }
+  void compact();                                            // builds the compact problem
+  bool factor(std::vector<double>& m);                       // in place, L Lᵀ (envelope)
+  void back_solve(const std::vector<double>& l, double* x);  // x <- (L Lᵀ)⁻¹ x (compact)
   double dual_value(const std::vector<double>& lambda);
+  double row_eval(int r, const double* v) const {          // a_r·v + constant, compact v
+    double sum = rconst_[r];
+    for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) sum += rcoef_[t] * v[cidx_[t]];
+    return sum;
+  }
 
   int n_ = 0;
   int bw_ = 0;
   std::vector<double> h_, q_;
   double constant_ = 0.0;
   double q_hinv_q_ = 0.0;
-  std::vector<LinearForm> rows_;
+  // Rows, compressed: terms row_ptr_[r]..row_ptr_[r+1] of ridx_/rcoef_ (ascending
+  // variables), constants rconst_ (the row is a·v + constant <= 0).
+  std::vector<int> row_ptr_{0}, ridx_;
+  std::vector<double> rcoef_, rconst_;
   std::vector<int> tags_;
   const QpIterate* warm_from_ = nullptr;
-  std::vector<double> h_chol_;
-  bool h_factored_ = false;
   bool warm_ = false;
   std::vector<double> v_start_;
 
-  // workspace, reused between solves
-  std::vector<double> v_, s_, lam_, kkt_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
+  // The compact problem of the current solve.
+  int nc_ = 0;
+  std::vector<int> live_;              // compact index -> variable
+  std::vector<int> compact_of_;        // variable -> compact index, -1 when solved apart
+  std::vector<int> first_, env_ptr_;   // envelope per compact row
+  std::vector<int> env_off_;          // env_ptr_[k] - first_[k]: row k's column j at env_off_[k] + j
+  std::vector<int> cidx_;              // ridx_ in compact indices
+  std::vector<double> hc_, h_chol_, qc_;
+  double isolated_objective_ = 0.0;    // the variables solved apart, at their minimiser
+
+  // workspace, reused between solves (compact sizes)
+  std::vector<double> v_, vc_, s_, lam_, kkt_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
   std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_, lam_full_;
   double objective_ = 0.0;
   double lower_bound_ = 0.0;
