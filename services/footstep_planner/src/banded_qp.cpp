@@ -4,8 +4,29 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace foothold::footstep_planner {
+
+namespace {
+
+// Calls f with the run's term count as a compile-time constant for the common sizes (the
+// loops over a run's terms then unroll and their sums stay in registers), as an int
+// otherwise.
+template <class F>
+inline void with_size(int size, F&& f) {
+  switch (size) {
+    case 1: f(std::integral_constant<int, 1>()); break;
+    case 2: f(std::integral_constant<int, 2>()); break;
+    case 3: f(std::integral_constant<int, 3>()); break;
+    case 4: f(std::integral_constant<int, 4>()); break;
+    case 5: f(std::integral_constant<int, 5>()); break;
+    case 6: f(std::integral_constant<int, 6>()); break;
+    default: f(size); break;
+  }
+}
+
+}  // namespace
 
 void LinearForm::add(int i, double c) {
   if (c == 0.0) return;
@@ -128,6 +149,22 @@ void BandedQp::compact() {
     if (e > b)
       for (int t = b; t < e; ++t) first_[cidx_[t]] = std::min(first_[cidx_[t]], cidx_[b]);
   }
+  run_row_.clear();
+  run_size_.clear();
+  for (int r = 0; r < m; ++r) {
+    const int size = row_ptr_[r + 1] - row_ptr_[r];
+    bool same = !run_size_.empty() && run_size_.back() == size;
+    if (same) {
+      const int* a = &cidx_[row_ptr_[run_row_.back()]];
+      const int* b = &cidx_[row_ptr_[r]];
+      for (int t = 0; t < size && same; ++t) same = a[t] == b[t];
+    }
+    if (!same) {
+      run_row_.push_back(r);
+      run_size_.push_back(size);
+    }
+  }
+  run_row_.push_back(m);
   env_ptr_.resize(nc_ + 1);
   env_off_.resize(nc_);
   env_ptr_[0] = 0;
@@ -193,10 +230,21 @@ void BandedQp::back_solve(const std::vector<double>& l, double* x) {
 double BandedQp::dual_value(const std::vector<double>& lambda) {
   tmp_.assign(nc_, 0.0);
   double c_lambda = 0.0;
-  const int m = static_cast<int>(rconst_.size());
-  for (int r = 0; r < m; ++r) {
-    for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) tmp_[cidx_[t]] += lambda[r] * rcoef_[t];
-    c_lambda += lambda[r] * rconst_[r];
+  const int runs = static_cast<int>(run_size_.size());
+  for (int k = 0; k < runs; ++k) {
+    const int r0 = run_row_[k], r1 = run_row_[k + 1];
+    const int* idx = &cidx_[row_ptr_[r0]];
+    with_size(run_size_[k], [&](auto sz) {
+      const int size = sz;
+      double acc[LinearForm::kMaxTerms];
+      for (int t = 0; t < size; ++t) acc[t] = 0.0;
+      for (int r = r0; r < r1; ++r) {
+        const double* c = &rcoef_[row_ptr_[r]];
+        for (int t = 0; t < size; ++t) acc[t] += lambda[r] * c[t];
+        c_lambda += lambda[r] * rconst_[r];
+      }
+      for (int t = 0; t < size; ++t) tmp_[idx[t]] += acc[t];
+    });
   }
   std::vector<double>& z = rhs_;
   z.assign(tmp_.begin(), tmp_.end());
@@ -291,6 +339,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   std::vector<double>& rc = rc_;
   std::vector<double>& v = vc_;
   const double* hc = hc_.data();
+  const int runs = static_cast<int>(run_size_.size());
 
   const int kMaxIterations = 60;
   const double huge = std::isfinite(cutoff) ? cutoff : 1e10;
@@ -316,17 +365,31 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
       rd_[i] += qc_[i];
     }
     double rp_max = 0.0, mu = 0.0;
-    for (int r = 0; r < m; ++r) {
-      const double lr = lam_[r];
-      double eval = rconst_[r];
-      for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) {
-        rd_[cidx_[t]] += lr * rcoef_[t];
-        eval += rcoef_[t] * v[cidx_[t]];
+    for (int k = 0; k < runs; ++k) {
+      const int r0 = run_row_[k], r1 = run_row_[k + 1];
+      const int* idx = &cidx_[row_ptr_[r0]];
+      with_size(run_size_[k], [&](auto sz) {
+      const int size = sz;
+      double vl[LinearForm::kMaxTerms], acc[LinearForm::kMaxTerms];
+      for (int t = 0; t < size; ++t) {
+        vl[t] = v[idx[t]];
+        acc[t] = 0.0;
       }
-      av[r] = eval - rconst_[r];                // a·v
-      rp_[r] = av[r] + rconst_[r] + s_[r];      // a·v + s - b with b = -constant
-      rp_max = std::max(rp_max, std::abs(rp_[r]));
-      mu += s_[r] * lam_[r];
+      for (int r = r0; r < r1; ++r) {
+        const double* c = &rcoef_[row_ptr_[r]];
+        const double lr = lam_[r];
+        double eval = rconst_[r];
+        for (int t = 0; t < size; ++t) {
+          acc[t] += lr * c[t];
+          eval += c[t] * vl[t];
+        }
+        av[r] = eval - rconst_[r];                // a·v
+        rp_[r] = av[r] + rconst_[r] + s_[r];      // a·v + s - b with b = -constant
+        rp_max = std::max(rp_max, std::abs(rp_[r]));
+        mu += s_[r] * lam_[r];
+      }
+      for (int t = 0; t < size; ++t) rd_[idx[t]] += acc[t];
+      });
     }
     mu = m > 0 ? mu / m : 0.0;
     // lower_bound_ is proven; a point this close to feasible with an objective this close
@@ -363,13 +426,28 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     auto assemble = [&] {
       kkt_.assign(hc_.begin(), hc_.end());
       double* kkt = kkt_.data();
-      for (int r = 0; r < m; ++r) {
-        const int b0 = row_ptr_[r], e0 = row_ptr_[r + 1];
-        for (int a = b0; a < e0; ++a) {
-          double* row = kkt + env_off_[cidx_[a]];
-          const double wa = w_[r] * rcoef_[a];
-          for (int b = b0; b <= a; ++b) row[cidx_[b]] += wa * rcoef_[b];
+      for (int k = 0; k < runs; ++k) {
+        const int r0 = run_row_[k], r1 = run_row_[k + 1];
+        const int* idx = &cidx_[row_ptr_[r0]];
+        with_size(run_size_[k], [&](auto sz) {
+        const int size = sz;
+        double acc[LinearForm::kMaxTerms * (LinearForm::kMaxTerms + 1) / 2];
+        for (int t = 0; t < size * (size + 1) / 2; ++t) acc[t] = 0.0;
+        for (int r = r0; r < r1; ++r) {
+          const double* c = &rcoef_[row_ptr_[r]];
+          const double wr = w_[r];
+          double* out = acc;
+          for (int a = 0; a < size; ++a) {
+            const double wa = wr * c[a];
+            for (int b = 0; b <= a; ++b) *out++ += wa * c[b];
+          }
         }
+        const double* in = acc;
+        for (int a = 0; a < size; ++a) {
+          double* row = kkt + env_off_[idx[a]];
+          for (int b = 0; b <= a; ++b) row[idx[b]] += *in++;
+        }
+        });
       }
     };
     assemble();
@@ -396,16 +474,37 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     auto direction = [&](const std::vector<double>& rcomp, std::vector<double>& ds,
                          std::vector<double>& dl) {
       for (int i = 0; i < n; ++i) dv_[i] = -rd_[i];
-      for (int r = 0; r < m; ++r) {
-        const double t = w_[r] * rp_[r] - rcomp[r] * inv_s_[r];
-        for (int k = row_ptr_[r]; k < row_ptr_[r + 1]; ++k) dv_[cidx_[k]] -= t * rcoef_[k];
+      for (int k = 0; k < runs; ++k) {
+        const int r0 = run_row_[k], r1 = run_row_[k + 1];
+        const int* idx = &cidx_[row_ptr_[r0]];
+        with_size(run_size_[k], [&](auto sz) {
+          const int size = sz;
+          double acc[LinearForm::kMaxTerms];
+          for (int a = 0; a < size; ++a) acc[a] = 0.0;
+          for (int r = r0; r < r1; ++r) {
+            const double* c = &rcoef_[row_ptr_[r]];
+            const double t = w_[r] * rp_[r] - rcomp[r] * inv_s_[r];
+            for (int a = 0; a < size; ++a) acc[a] += t * c[a];
+          }
+          for (int a = 0; a < size; ++a) dv_[idx[a]] -= acc[a];
+        });
       }
       back_solve(kkt_, dv_.data());
-      for (int r = 0; r < m; ++r) {
-        double adv = 0.0;
-        for (int k = row_ptr_[r]; k < row_ptr_[r + 1]; ++k) adv += rcoef_[k] * dv_[cidx_[k]];
-        dl[r] = w_[r] * (adv + rp_[r]) - rcomp[r] * inv_s_[r];
-        ds[r] = -rp_[r] - adv;
+      for (int k = 0; k < runs; ++k) {
+        const int r0 = run_row_[k], r1 = run_row_[k + 1];
+        const int* idx = &cidx_[row_ptr_[r0]];
+        with_size(run_size_[k], [&](auto sz) {
+          const int size = sz;
+          double dvl[LinearForm::kMaxTerms];
+          for (int a = 0; a < size; ++a) dvl[a] = dv_[idx[a]];
+          for (int r = r0; r < r1; ++r) {
+            const double* c = &rcoef_[row_ptr_[r]];
+            double adv = 0.0;
+            for (int a = 0; a < size; ++a) adv += c[a] * dvl[a];
+            dl[r] = w_[r] * (adv + rp_[r]) - rcomp[r] * inv_s_[r];
+            ds[r] = -rp_[r] - adv;
+          }
+        });
       }
     };
     auto max_step = [&](const std::vector<double>& ds, const std::vector<double>& dl) {

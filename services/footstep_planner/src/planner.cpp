@@ -225,6 +225,9 @@ class Search {
         // Between bins the support changes by at most |u|max per radian; sampled arcs
         // (2000 per circle) lose under r(1 − cos(π/2000)) < 2e-6.
         support_pad_ = max_norm * (M_PI / kSupportBins) + 1e-5;
+        // Twice over: a range of bins that wraps past 2π reads contiguously (support_max).
+        support_.resize(2 * kSupportBins);
+        std::copy(support_.begin(), support_.begin() + kSupportBins, support_.begin() + kSupportBins);
       }
       std::copy(box, box + 5, cached.box);
       cached.num_discs = num_discs_;
@@ -1110,12 +1113,13 @@ class Search {
   // Max of the reach set's support over bearings [a, b] (radians, any range), padded to be an
   // upper bound.
   double support_max(double a, double b) const {
-    if (b - a >= 2 * M_PI) return *std::max_element(support_.begin(), support_.end()) + support_pad_;
+    if (b - a >= 2 * M_PI) return *std::max_element(support_.begin(), support_.begin() + kSupportBins) + support_pad_;
     const double bin = 2 * M_PI / kSupportBins;
     const long k0 = static_cast<long>(std::floor(a / bin)), k1 = static_cast<long>(std::ceil(b / bin));
-    double best = -1e300;
-    for (long k = k0; k <= k1; ++k) best = std::max(best, support_[((k % kSupportBins) + kSupportBins) % kSupportBins]);
-    return best + support_pad_;
+    // support_ holds the table twice over, so the bins from k0 on are contiguous.
+    const long start = ((k0 % kSupportBins) + kSupportBins) % kSupportBins;
+    const long count = std::min<long>(k1 - k0 + 1, kSupportBins);
+    return *std::max_element(support_.begin() + start, support_.begin() + start + count) + support_pad_;
   }
 
   void yaw_limits(Foot moving, double* dmin, double* dmax) const {

@@ -113,6 +113,11 @@ class BandedQp {
   std::vector<int> first_, env_ptr_;   // envelope per compact row
   std::vector<int> env_off_;          // env_ptr_[k] - first_[k]: row k's column j at env_off_[k] + j
   std::vector<int> cidx_;              // ridx_ in compact indices
+  // Runs of consecutive rows on the same variables (a disc's sides, a step's containment
+  // rows): rows run_row_[k]..run_row_[k+1]-1, each with run_size_[k] terms, on the compact
+  // variables at cidx_[row_ptr_[run_row_[k]]...]. Per run the Newton matrix and the
+  // products with A and Aᵀ are summed in registers and scattered once.
+  std::vector<int> run_row_, run_size_;
   std::vector<double> hc_, h_chol_, qc_;
   double isolated_objective_ = 0.0;    // the variables solved apart, at their minimiser
 
