@@ -141,7 +141,7 @@ class Search {
       double box[5] = {-1, -1, -1, -1, -1};
       int num_discs = 0;
       Disc discs[kMaxDiscs];
-      std::vector<double> support;
+      std::vector<double> support, support_block;
       double support_pad = 0.0;
     };
     thread_local ReachGeometry cached;
@@ -151,6 +151,7 @@ class Search {
       num_discs_ = cached.num_discs;
       std::copy(cached.discs, cached.discs + kMaxDiscs, discs_);
       support_ = cached.support;
+      support_block_ = cached.support_block;
       support_pad_ = cached.support_pad;
     } else {
       const double x0 = -params.max_backward_m, x1 = params.max_forward_m;
@@ -228,11 +229,15 @@ class Search {
         // Twice over: a range of bins that wraps past 2π reads contiguously (support_max).
         support_.resize(2 * kSupportBins);
         std::copy(support_.begin(), support_.begin() + kSupportBins, support_.begin() + kSupportBins);
+        support_block_.assign(2 * kSupportBins / kSupportBlock, -1e300);
+        for (int k = 0; k < 2 * kSupportBins; ++k)
+          support_block_[k / kSupportBlock] = std::max(support_block_[k / kSupportBlock], support_[k]);
       }
       std::copy(box, box + 5, cached.box);
       cached.num_discs = num_discs_;
       std::copy(discs_, discs_ + kMaxDiscs, cached.discs);
       cached.support = support_;
+      cached.support_block = support_block_;
       cached.support_pad = support_pad_;
     }
     corner_[0] = Eigen::Vector2d(0.5 * params.foot_length_m, 0.5 * params.foot_width_m);
@@ -379,7 +384,10 @@ class Search {
     for (int j = 1; j <= n; ++j) {
       const int b = kNv * (j - 1);
       LinearForm* q = phys_[j].q;
-      for (int i = 0; i < kNv; ++i) q[i] = LinearForm();
+      for (int i = 0; i < kNv; ++i) {  // emptied, not value-initialised (that zeroes 200 bytes each)
+        q[i].size = 0;
+        q[i].constant = 0.0;
+      }
       q[kX].add(b + kX, 1);
       q[kY].add(b + kY, 1);
       q[kYaw].add(b + kYaw, 1);
@@ -1116,10 +1124,15 @@ class Search {
     if (b - a >= 2 * M_PI) return *std::max_element(support_.begin(), support_.begin() + kSupportBins) + support_pad_;
     const double bin = 2 * M_PI / kSupportBins;
     const long k0 = static_cast<long>(std::floor(a / bin)), k1 = static_cast<long>(std::ceil(b / bin));
-    // support_ holds the table twice over, so the bins from k0 on are contiguous.
-    const long start = ((k0 % kSupportBins) + kSupportBins) % kSupportBins;
-    const long count = std::min<long>(k1 - k0 + 1, kSupportBins);
-    return *std::max_element(support_.begin() + start, support_.begin() + start + count) + support_pad_;
+    // support_ holds the table twice over, so the bins from k0 on are contiguous; whole
+    // blocks of kSupportBlock bins are read from their maxima (support_block_).
+    long i = ((k0 % kSupportBins) + kSupportBins) % kSupportBins;
+    const long end = i + std::min<long>(k1 - k0 + 1, kSupportBins);
+    double best = -1e300;
+    for (; i < end && i % kSupportBlock != 0; ++i) best = std::max(best, support_[i]);
+    for (; i + kSupportBlock <= end; i += kSupportBlock) best = std::max(best, support_block_[i / kSupportBlock]);
+    for (; i < end; ++i) best = std::max(best, support_[i]);
+    return best + support_pad_;
   }
 
   void yaw_limits(Foot moving, double* dmin, double* dmax) const {
@@ -1318,6 +1331,8 @@ class Search {
   std::vector<int> region_hops_;  // steps at least between regions (-1: none), see the constructor
   static constexpr int kSupportBins = 720;
   std::vector<double> support_;
+  static constexpr int kSupportBlock = 16;  // divides kSupportBins
+  std::vector<double> support_block_;        // max of each kSupportBlock bins of support_
   double support_pad_ = 0.0;
   std::vector<int> hops_to_goal_;
   std::vector<int> depth_from_start_;
