@@ -184,10 +184,10 @@ void BandedQp::compact() {
   }
 }
 
-bool BandedQp::factor(std::vector<double>& m, std::vector<double>& inv_diag) {
+bool BandedQp::factor(std::vector<double>& m) {
   // Row by row (L(i, j) for j < i, then L(i, i)); each entry's sum runs over the columns
-  // both rows' envelopes hold, in ascending order.
-  inv_diag.resize(nc_);
+  // both rows' envelopes hold, in ascending order: the banded Cholesky's arithmetic on its
+  // non-zero entries, in the same order.
   double* base = m.data();
   for (int i = 0; i < nc_; ++i) {
     double* li = base + env_off_[i];
@@ -196,31 +196,29 @@ bool BandedQp::factor(std::vector<double>& m, std::vector<double>& inv_diag) {
       const double* lj = base + env_off_[j];
       double sum = li[j];
       for (int k = std::max(fi, first_[j]); k < j; ++k) sum -= li[k] * lj[k];
-      li[j] = sum * inv_diag[j];
+      li[j] = sum / lj[j];
     }
     double d = li[i];
     for (int k = fi; k < i; ++k) d -= li[k] * li[k];
     if (!(d > 0.0)) return false;
     li[i] = std::sqrt(d);
-    inv_diag[i] = 1.0 / li[i];
   }
   return true;
 }
 
-void BandedQp::back_solve(const std::vector<double>& l, const std::vector<double>& inv_diag, double* x) {
+void BandedQp::back_solve(const std::vector<double>& l, double* x) {
   const double* base = l.data();
-  const double* inv = inv_diag.data();
   for (int i = 0; i < nc_; ++i) {
     const double* row = base + env_off_[i];
     double sum = x[i];
     for (int k = first_[i]; k < i; ++k) sum -= row[k] * x[k];
-    x[i] = sum * inv[i];
+    x[i] = sum / row[i];
   }
   // Lᵀ by rows of L (contiguous in the envelope) rather than by its strided columns.
   for (int i = nc_ - 1; i >= 0; --i) {
     const double* row = base + env_off_[i];
-    const double xi = x[i] * inv[i];
-    x[i] = xi;
+    x[i] /= row[i];
+    const double xi = x[i];
     for (int k = first_[i]; k < i; ++k) x[k] -= row[k] * xi;
   }
 }
@@ -250,7 +248,7 @@ double BandedQp::dual_value(const std::vector<double>& lambda) {
   }
   std::vector<double>& z = rhs_;
   z.assign(tmp_.begin(), tmp_.end());
-  back_solve(h_chol_, h_inv_diag_, z.data());
+  back_solve(h_chol_, z.data());
   double a = 0.0, qz = 0.0;
   for (int i = 0; i < nc_; ++i) {
     a += tmp_[i] * z[i];
@@ -273,7 +271,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   compact();
   const int n = nc_;
   h_chol_ = hc_;
-  if (!factor(h_chol_, h_inv_diag_)) throw std::logic_error("BandedQp: H is not positive definite");
+  if (!factor(h_chol_)) throw std::logic_error("BandedQp: H is not positive definite");
   // The full solution: compact variables from the iterate, the others at their minimiser.
   auto expand = [&](QpResult result) {
     v_.resize(n_);
@@ -286,7 +284,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   // Start from the unconstrained minimiser with slacks pushed away from zero.
   vc_.assign(qc_.begin(), qc_.end());
   for (double& x : vc_) x = -x;
-  back_solve(h_chol_, h_inv_diag_, vc_.data());
+  back_solve(h_chol_, vc_.data());
   q_hinv_q_ = 0.0;
   for (int i = 0; i < n_; ++i) {
     const int c = compact_of_[i];
@@ -453,7 +451,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
       }
     };
     assemble();
-    if (!factor(kkt_, kkt_inv_diag_)) {
+    if (!factor(kkt_)) {
       // Late iterations can make W span 1e-12..1e12, and rounding then breaks the
       // factorisation of a matrix that is positive definite in exact arithmetic. A small
       // diagonal shift, grown until the factorisation holds, keeps the Newton step a
@@ -464,7 +462,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
       for (double shift = 1e-10 * std::max(1.0, diag_max); shift < 1e-2 * std::max(1.0, diag_max) && !factored; shift *= 100.0) {
         assemble();
         for (int i = 0; i < n; ++i) env(kkt_, i, i) += shift;
-        factored = factor(kkt_, kkt_inv_diag_);
+        factored = factor(kkt_);
       }
       if (!factored) {
         lower_bound_ = std::max(lower_bound_, dual_value(lam_));
@@ -491,7 +489,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
           for (int a = 0; a < size; ++a) dv_[idx[a]] -= acc[a];
         });
       }
-      back_solve(kkt_, kkt_inv_diag_, dv_.data());
+      back_solve(kkt_, dv_.data());
       for (int k = 0; k < runs; ++k) {
         const int r0 = run_row_[k], r1 = run_row_[k + 1];
         const int* idx = &cidx_[row_ptr_[r0]];

@@ -83,10 +83,8 @@ class BandedQp {
   // columns first_[k]..k at env_ptr_[k].
   double& env(std::vector<double>& m, int k, int j) { return m[env_off_[k] + j]; }
   void compact();                                            // builds the compact problem
-  // In place, L Lᵀ (envelope), with 1 / L(i, i) in inv_diag: the solves multiply.
-  bool factor(std::vector<double>& m, std::vector<double>& inv_diag);
-  // x <- (L Lᵀ)⁻¹ x over the compact variables.
-  void back_solve(const std::vector<double>& l, const std::vector<double>& inv_diag, double* x);
+  bool factor(std::vector<double>& m);                       // in place, L Lᵀ (envelope)
+  void back_solve(const std::vector<double>& l, double* x);  // x <- (L Lᵀ)⁻¹ x (compact)
   double dual_value(const std::vector<double>& lambda);
   double row_eval(int r, const double* v) const {          // a_r·v + constant, compact v
     double sum = rconst_[r];
@@ -120,7 +118,7 @@ class BandedQp {
   // variables at cidx_[row_ptr_[run_row_[k]]...]. Per run the Newton matrix and the
   // products with A and Aᵀ are summed in registers and scattered once.
   std::vector<int> run_row_, run_size_;
-  std::vector<double> hc_, h_chol_, h_inv_diag_, kkt_inv_diag_, qc_;
+  std::vector<double> hc_, h_chol_, qc_;
   double isolated_objective_ = 0.0;    // the variables solved apart, at their minimiser
 
   // workspace, reused between solves (compact sizes)
