@@ -197,3 +197,28 @@ TEST(BandedQp, VariablesNothingCouplesAreSolvedApart) {
   EXPECT_NEAR(shifted.objective(), 9.0, 1e-6);
   EXPECT_NEAR(shifted.lower_bound(), 9.0, 1e-4);
 }
+
+TEST(BandedQp, RowsWithoutTermsHoldOrMakeTheProblemInfeasible) {
+  // A height limit between two flat regions has no variable left: 0.1 - 0.25 <= 0 holds and
+  // changes nothing, 0.3 - 0.25 <= 0 does not, whatever v is.
+  BandedQp qp;
+  qp.reset(2, 1);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{1, 1.0}}, 2.0), 1.0);
+  qp.add_constraint(form({{0, 1.0}}, -1.0));
+  qp.add_constraint(form({}, 0.1 - 0.25));
+  ASSERT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kOptimal);
+  EXPECT_NEAR(qp.solution()[0], 1.0, 1e-6);
+  EXPECT_NEAR(qp.objective(), 4.0, 1e-6);
+  qp.reset(2, 1);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{1, 1.0}}, 2.0), 1.0);
+  qp.add_constraint(form({}, 0.3 - 0.25));
+  EXPECT_EQ(qp.solve(std::numeric_limits<double>::infinity()), QpResult::kInfeasible);
+  EXPECT_EQ(qp.lower_bound(), std::numeric_limits<double>::infinity());
+  qp.reset(2, 1);
+  qp.add_square(form({{0, 1.0}}, -3.0), 1.0);
+  qp.add_square(form({{1, 1.0}}, 2.0), 1.0);
+  qp.add_constraint(form({}, 0.3 - 0.25));
+  EXPECT_EQ(qp.solve(10.0), QpResult::kCutoff);
+}

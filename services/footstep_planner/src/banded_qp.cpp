@@ -53,6 +53,7 @@ void BandedQp::reset(int n, int bandwidth) {
   rcoef_.clear();
   rconst_.clear();
   tags_.clear();
+  constant_rows_violated_ = false;
   warm_ = false;
   warm_from_ = nullptr;
 }
@@ -88,6 +89,12 @@ void BandedQp::add_linear(int i, double coef) { q_[i] += coef; }
 void BandedQp::add_diagonal(int i, double value) { band(h_, i, i) += value; }
 
 void BandedQp::add_constraint(const LinearForm& form, int tag) {
+  // A row without terms (a height limit between two flat regions) holds or not whatever v
+  // is: left out when it holds, and when it does not the problem is infeasible.
+  if (form.size == 0) {
+    if (form.constant > 0.0) constant_rows_violated_ = true;
+    return;
+  }
   // Ascending indices let the Newton matrix be accumulated without index tests.
   int idx[LinearForm::kMaxTerms];
   double coef[LinearForm::kMaxTerms];
@@ -281,6 +288,13 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     }
     return result;
   };
+  if (constant_rows_violated_) {
+    lower_bound_ = inf;
+    vc_.assign(n, 0.0);
+    s_.assign(m, 1.0);
+    lam_.assign(m, 0.0);
+    return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
+  }
   // Start from the unconstrained minimiser with slacks pushed away from zero.
   vc_.assign(qc_.begin(), qc_.end());
   for (double& x : vc_) x = -x;

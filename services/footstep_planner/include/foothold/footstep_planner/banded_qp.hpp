@@ -102,6 +102,7 @@ class BandedQp {
   std::vector<int> row_ptr_{0}, ridx_;
   std::vector<double> rcoef_, rconst_;
   std::vector<int> tags_;
+  bool constant_rows_violated_ = false;  // a row without terms that cannot hold
   const QpIterate* warm_from_ = nullptr;
   bool warm_ = false;
   std::vector<double> v_start_;
