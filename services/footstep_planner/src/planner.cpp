@@ -1786,7 +1786,12 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       continue;
     }
     std::vector<Node> stack{std::move(root)};
-    long budget = 30 + 6L * subs[i].n;
+    // Phase 1 runs on the calling thread alone, so its budget is kept small: what it leaves
+    // open goes to phase 2's rounds on both threads. 10 + 3n instead of 30 + 6n (ninth
+    // pass): bench nodes 14.3 k -> 13.2 k in all (stairs up 2 654 -> 2 511, 7 x 4 stones
+    // 393 -> 346, tilted blocks 1 757 -> 1 526), the seven walk requests the same within
+    // 2.5 %, step_ups_and_downs 356 -> 651, simple_gaps 930 -> 442.
+    long budget = 10 + 3L * subs[i].n;
     while (!stack.empty() && budget > 0 && !main.timed_out) {
       Node node = std::move(stack.back());
       stack.pop_back();
