@@ -598,17 +598,34 @@ class Search {
       // Yaw sector or interval, and the hull of the arc for unassigned (c, s).
       bound(qp, sp, j, kYaw, intervals_[j].first, intervals_[j].second, row_tag(j, 6, 0));
       if (a.sector == kUnassigned) {
-        // The hull covers every sector a child may pick, so each child's chord lies in it.
+        // Every child's (c, s) lies on the chord of the sector it picks, and the chords of
+        // consecutive sectors (less than a turn of them) are edges of one polygon inscribed
+        // in the unit circle: (c, s) lies on the inner side of each of their lines,
+        // u(mid_k)·(c, s) <= cos(w/2). Tighter than tangents of the arc (<= 1) and fewer
+        // rows (ninth pass: bench nodes 13.2 k -> 12.8 k with the cuts below, stairs up
+        // 2 511 -> 2 348; stairs instructions -7 %). Wider spans keep tangents.
         const double lo = sector_lo(sector_of(intervals_[j].first)), hi = sector_hi(sector_of(intervals_[j].second));
         const double width = hi - lo;
-        const int tangents = width < M_PI ? 5 : 8;
-        for (int t = 0; t < tangents; ++t) {
-          const double phi = width < M_PI ? lo + width * t / (tangents - 1) : 2 * M_PI * t / tangents;
-          LinearForm f;
-          axpy(f, std::cos(phi), sp, j, kC);
-          axpy(f, std::sin(phi), sp, j, kS);
-          f.constant -= 1.0;
-          qp.add_constraint(f, row_tag(j, 7, t));
+        const int k0 = sector_of(intervals_[j].first), k1 = sector_of(intervals_[j].second);
+        if (k1 - k0 + 1 <= 8 && (k1 - k0 + 1) * w_ < 2 * M_PI - 1e-9) {
+          for (int k = k0; k <= k1; ++k) {
+            const double mid = theta_ref_ + k * w_;
+            LinearForm f;
+            axpy(f, std::cos(mid), sp, j, kC);
+            axpy(f, std::sin(mid), sp, j, kS);
+            f.constant -= std::cos(0.5 * w_);
+            qp.add_constraint(f, row_tag(j, 7, k - k0));
+          }
+        } else {
+          const int tangents = width < M_PI ? 5 : 8;
+          for (int t = 0; t < tangents; ++t) {
+            const double phi = width < M_PI ? lo + width * t / (tangents - 1) : 2 * M_PI * t / tangents;
+            LinearForm f;
+            axpy(f, std::cos(phi), sp, j, kC);
+            axpy(f, std::sin(phi), sp, j, kS);
+            f.constant -= 1.0;
+            qp.add_constraint(f, row_tag(j, 7, t));
+          }
         }
         if (width < M_PI) {
           const double mid = 0.5 * (lo + hi);
@@ -634,13 +651,25 @@ class Search {
           const double phi = phis[k];
           if (std::max(phi - ylo, yhi - phi) > 0.5 * M_PI + 1e-12) continue;  // cos(θ − φ) not concave there
           if ((k == 0 && std::abs(phi - ylo) < 1e-6) || (k == 4 && std::abs(phi - yhi) < 1e-6)) continue;  // an end's cut
-          const double flo = std::cos(ylo - phi), fhi = std::cos(yhi - phi);
+          // Where every sector the interval touches lies within ±π/2 of φ, the chords'
+          // u(φ)·(c, s) is itself a concave piecewise-linear function of θ (it interpolates
+          // cos(θ − φ) at the sector ends), so it lies above its own chord across the
+          // interval and the cut needs no chord-error slack e.
+          const int s0 = sector_of(ylo), s1 = sector_of(yhi);
+          const bool exact = sector_lo(s0) >= phi - 0.5 * M_PI - 1e-12 && sector_hi(s1) <= phi + 0.5 * M_PI + 1e-12;
+          auto chord_value = [&](double t) {
+            const int q = sector_of(t);
+            const double a = sector_lo(q), b = sector_hi(q);
+            return ((t - a) * std::cos(b - phi) + (b - t) * std::cos(a - phi)) / w_;
+          };
+          const double flo = exact ? chord_value(ylo) : std::cos(ylo - phi);
+          const double fhi = exact ? chord_value(yhi) : std::cos(yhi - phi);
           const double slope = span > 1e-9 ? (fhi - flo) / span : 0.0;
           LinearForm f;
           axpy(f, -std::cos(phi), sp, j, kC);
           axpy(f, -std::sin(phi), sp, j, kS);
           axpy(f, slope, sp, j, kYaw);
-          f.constant += flo - slope * ylo - e_ - (span > 1e-9 ? 0.0 : 1e-9);
+          f.constant += flo - slope * ylo - (exact ? 0.0 : e_) - (span > 1e-9 ? 0.0 : 1e-9);
           qp.add_constraint(f, row_tag(j, 8, k));
         }
       }
