@@ -1,6 +1,7 @@
 // footstep-planner-compare: the same problems through the fast path and Bonmin (issue 6's
 // side-by-side benchmark), then the Ipopt refinement of the fast plan.
-//   footstep-planner-compare [bonmin_limit_s=30] [data_dir] [name filter]
+//   footstep-planner-compare [bonmin_limit_s=30] [data_dir] [name filter] [lens|rounded]
+// ("rounded": both solvers on the four-disc reach model the service's config uses)
 // Per problem (10-step cap): each solver's status, steps, model cost and wall time; the
 // relative cost gap (fast - Bonmin) / Bonmin; Bonmin asked to beat the fast plan by more
 // than 0.1 % ("proved": no such plan exists, so the fast plan is within 0.1 % of the
@@ -84,6 +85,7 @@ int main(int argc, char** argv) {
   PlannerParams params;
   params.timeout_s = 10.0;
   params.max_steps = 10;
+  params.rounded_reach = argc > 4 && std::string(argv[4]) == "rounded";
   std::printf("%-38s %4s | %-10s %2s %9s %8s | %-10s %2s %9s %7s %9s | %9s | %-18s | %s\n",
               "problem (max 10 steps)", "regs", "fast", "n", "cost", "ms", "bonmin", "n", "cost", "gap", "ms", "rel.diff",
               "fast within 0.1%?", "refined fast plan (exact cost)");

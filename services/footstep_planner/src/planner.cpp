@@ -240,6 +240,26 @@ class Search {
       cached.support_block = support_block_;
       cached.support_pad = support_pad_;
     }
+    // Trigonometry build() needs for every node, once: the discs' side normals, the
+    // support rows' directions, the sector ends and middles.
+    cos_half_w_ = std::cos(0.5 * w_);
+    for (int d = 0; d < num_discs_; ++d) {
+      discs_[d].apothem = std::cos(M_PI / discs_[d].sides);
+      side_cs_[d].resize(discs_[d].sides);
+      for (int m = 0; m < discs_[d].sides; ++m) {
+        const double phi = 2 * M_PI * m / discs_[d].sides;
+        side_cs_[d][m] = Eigen::Vector2d(std::cos(phi), std::sin(phi));
+      }
+    }
+    for (int m = 0; m < kPolygonSides; ++m) {
+      const double phi = 2 * M_PI * m / kPolygonSides;
+      polygon_cs_[m] = Eigen::Vector2d(std::cos(phi), std::sin(phi));
+    }
+    for (int b = -kSectorTable; b <= kSectorTable; ++b) {
+      end_cs_[b + kSectorTable] = Eigen::Vector2d(std::cos(sector_lo(b)), std::sin(sector_lo(b)));
+      const double mid = theta_ref_ + b * w_;
+      mid_cs_[b + kSectorTable] = Eigen::Vector2d(std::cos(mid), std::sin(mid));
+    }
     corner_[0] = Eigen::Vector2d(0.5 * params.foot_length_m, 0.5 * params.foot_width_m);
     corner_[1] = Eigen::Vector2d(0.5 * params.foot_length_m, -0.5 * params.foot_width_m);
     corner_[2] = -corner_[0];
@@ -355,6 +375,17 @@ class Search {
   const std::vector<int>& hops_to_goal() const { return hops_to_goal_; }
   double reach_max() const { return reach_max_; }
 
+  // cos and sin of sector k's lower end (sector_end(k + 1): its upper end) and middle.
+  Eigen::Vector2d sector_end(int k) const {
+    if (k >= -kSectorTable && k <= kSectorTable) return end_cs_[k + kSectorTable];
+    return {std::cos(sector_lo(k)), std::sin(sector_lo(k))};
+  }
+  Eigen::Vector2d sector_mid(int k) const {
+    if (k >= -kSectorTable && k <= kSectorTable) return mid_cs_[k + kSectorTable];
+    const double mid = theta_ref_ + k * w_;
+    return {std::cos(mid), std::sin(mid)};
+  }
+
   int sector_of(double theta) const { return static_cast<int>(std::floor((theta - theta_ref_) / w_ + 0.5)); }
   double sector_lo(int k) const { return theta_ref_ + (k - 0.5) * w_; }
   double sector_hi(int k) const { return theta_ref_ + (k + 0.5) * w_; }
@@ -403,12 +434,13 @@ class Search {
         q[kZ].add(b + kZ, 1);
       }
       if (a.sector != kUnassigned) {
-        const double lo = sector_lo(a.sector), hi = sector_hi(a.sector);
-        const double gc = (std::cos(hi) - std::cos(lo)) / w_, gs = (std::sin(hi) - std::sin(lo)) / w_;
+        const double lo = sector_lo(a.sector);
+        const Eigen::Vector2d cs_lo = sector_end(a.sector), cs_hi = sector_end(a.sector + 1);
+        const double gc = (cs_hi.x() - cs_lo.x()) / w_, gs = (cs_hi.y() - cs_lo.y()) / w_;
         q[kC].add(b + kYaw, gc);
-        q[kC].constant = std::cos(lo) - gc * lo;
+        q[kC].constant = cs_lo.x() - gc * lo;
         q[kS].add(b + kYaw, gs);
-        q[kS].constant = std::sin(lo) - gs * lo;
+        q[kS].constant = cs_lo.y() - gs * lo;
         qp.add_diagonal(b + kC, 1.0);
         qp.add_diagonal(b + kS, 1.0);
       } else {
@@ -471,7 +503,7 @@ class Search {
       for (int d = 0; d < num_discs_ && prev_chord; ++d) {
         const int sides = discs_[d].sides;
         const Eigen::Vector2d o(discs_[d].c.x(), sigma * discs_[d].c.y());
-        const double rho = (discs_[d].r - e_prev * o.norm()) * std::cos(M_PI / sides);
+        const double rho = (discs_[d].r - e_prev * o.norm()) * discs_[d].apothem;
         // A right foot's frame is the left's mirrored in y: bearings change sign.
         const double b_lo = sigma > 0 ? discs_[d].bearing_lo : -discs_[d].bearing_hi;
         const double b_hi = sigma > 0 ? discs_[d].bearing_hi : -discs_[d].bearing_lo;
@@ -480,7 +512,7 @@ class Search {
         for (int m = 0; m < sides; ++m) {
           const double phi = 2 * M_PI * m / sides;
           if (std::abs(wrap_pi(phi - b_mid)) > b_half) continue;
-          const double nx = std::cos(phi), ny = std::sin(phi);
+          const double nx = side_cs_[d][m].x(), ny = side_cs_[d][m].y();
           LinearForm f;
           axpy(f, nx, sp, j, kX);
           axpy(f, ny, sp, j, kY);
@@ -500,10 +532,11 @@ class Search {
           // Bearing of n in the previous foot's frame, mirrored for a right foot.
           const double h = sigma > 0 ? support_max(phi - hi, phi - lo) : support_max(lo - phi, hi - phi);
           LinearForm f;
-          axpy(f, std::cos(phi), sp, j, kX);
-          axpy(f, std::sin(phi), sp, j, kY);
-          axpy(f, -std::cos(phi), sp, j - 1, kX);
-          axpy(f, -std::sin(phi), sp, j - 1, kY);
+          const Eigen::Vector2d& u = polygon_cs_[m];
+          axpy(f, u.x(), sp, j, kX);
+          axpy(f, u.y(), sp, j, kY);
+          axpy(f, -u.x(), sp, j - 1, kX);
+          axpy(f, -u.y(), sp, j - 1, kY);
           f.constant -= h;
           qp.add_constraint(f, row_tag(j, 1, m));
         }
@@ -541,11 +574,12 @@ class Search {
         // of the 4 corners remain per edge.
         Eigen::Vector2d chord_lo = Eigen::Vector2d::Zero(), chord_hi = Eigen::Vector2d::Zero();
         if (a.sector != kUnassigned) {
-          const double slo = sector_lo(a.sector), shi = sector_hi(a.sector);
-          const double gc = (std::cos(shi) - std::cos(slo)) / w_, gs = (std::sin(shi) - std::sin(slo)) / w_;
+          const double slo = sector_lo(a.sector);
+          const Eigen::Vector2d cs_lo = sector_end(a.sector), cs_hi = sector_end(a.sector + 1);
+          const double gc = (cs_hi.x() - cs_lo.x()) / w_, gs = (cs_hi.y() - cs_lo.y()) / w_;
           const double t0 = intervals_[j].first, t1 = intervals_[j].second;
-          chord_lo = Eigen::Vector2d(std::cos(slo) + gc * (t0 - slo), std::sin(slo) + gs * (t0 - slo));
-          chord_hi = Eigen::Vector2d(std::cos(slo) + gc * (t1 - slo), std::sin(slo) + gs * (t1 - slo));
+          chord_lo = Eigen::Vector2d(cs_lo.x() + gc * (t0 - slo), cs_lo.y() + gs * (t0 - slo));
+          chord_hi = Eigen::Vector2d(cs_lo.x() + gc * (t1 - slo), cs_lo.y() + gs * (t1 - slo));
         }
         auto corner_value = [](const Eigen::Vector2d& nv, const Eigen::Vector2d& k, const Eigen::Vector2d& cs) {
           return nv.x() * (cs.x() * k.x() - cs.y() * k.y()) + nv.y() * (cs.y() * k.x() + cs.x() * k.y());
@@ -609,11 +643,11 @@ class Search {
         const int k0 = sector_of(intervals_[j].first), k1 = sector_of(intervals_[j].second);
         if (k1 - k0 + 1 <= 8 && (k1 - k0 + 1) * w_ < 2 * M_PI - 1e-9) {
           for (int k = k0; k <= k1; ++k) {
-            const double mid = theta_ref_ + k * w_;
+            const Eigen::Vector2d u = sector_mid(k);
             LinearForm f;
-            axpy(f, std::cos(mid), sp, j, kC);
-            axpy(f, std::sin(mid), sp, j, kS);
-            f.constant -= std::cos(0.5 * w_);
+            axpy(f, u.x(), sp, j, kC);
+            axpy(f, u.y(), sp, j, kS);
+            f.constant -= cos_half_w_;
             qp.add_constraint(f, row_tag(j, 7, k - k0));
           }
         } else {
@@ -1349,10 +1383,11 @@ class Search {
     double r = 0.0;
     int sides = 16;                               // of the inscribed polygon
     double bearing_lo = 0.0, bearing_hi = 0.0;    // bearings from c that can bind
+    double apothem = 1.0;                         // cos(π / sides), set with the trig tables
   };
   static constexpr int kMaxDiscs = 4;
   int num_discs_ = 0;
-  double theta_ref_ = 0, w_ = 0, e_ = 0, reach_max_ = 0, goal_yaw_ = 0;
+  double theta_ref_ = 0, w_ = 0, e_ = 0, reach_max_ = 0, goal_yaw_ = 0, cos_half_w_ = 1;
   Disc discs_[kMaxDiscs];
   Eigen::Vector2d corner_[4];
   Fixed start_[2];
@@ -1360,6 +1395,10 @@ class Search {
   std::vector<int> region_hops_;  // steps at least between regions (-1: none), see the constructor
   static constexpr int kSupportBins = 720;
   std::vector<double> support_;
+  static constexpr int kSectorTable = 64;  // sectors -64..64 about theta_ref_ tabulated
+  std::vector<Eigen::Vector2d> side_cs_[kMaxDiscs];
+  Eigen::Vector2d polygon_cs_[kPolygonSides];
+  Eigen::Vector2d end_cs_[2 * kSectorTable + 1], mid_cs_[2 * kSectorTable + 1];
   static constexpr int kSupportBlock = 16;  // divides kSupportBins
   std::vector<double> support_block_;        // max of each kSupportBlock bins of support_
   double support_pad_ = 0.0;
