@@ -230,13 +230,9 @@ void BandedQp::back_solve(const std::vector<double>& l, double* x) {
   }
 }
 
-// Weak duality: for any λ >= 0, min_v L(v, λ) = -½ (q+u)ᵀH⁻¹(q+u) + Σ λ_i c_i + constant
-// with u = Aᵀλ is a lower bound on the QP's optimum, whether or not the iterate converged.
-// The bound is also maximised along the ray t·λ (closed form): on an infeasible node λ
-// grows along a Farkas direction and that maximum diverges, which certifies infeasibility.
-double BandedQp::dual_value(const std::vector<double>& lambda) {
-  tmp_.assign(nc_, 0.0);
-  double c_lambda = 0.0;
+// out += sign · Aᵀ y over the working rows: per run of rows on the same variables the
+// sum is kept in registers and scattered once.
+void BandedQp::add_transpose(const double* y, double sign, double* out) const {
   const int runs = static_cast<int>(run_size_.size());
   for (int k = 0; k < runs; ++k) {
     const int r0 = run_row_[k], r1 = run_row_[k + 1];
@@ -247,12 +243,23 @@ double BandedQp::dual_value(const std::vector<double>& lambda) {
       for (int t = 0; t < size; ++t) acc[t] = 0.0;
       for (int r = r0; r < r1; ++r) {
         const double* c = &rcoef_[row_ptr_[r]];
-        for (int t = 0; t < size; ++t) acc[t] += lambda[r] * c[t];
-        c_lambda += lambda[r] * rconst_[r];
+        for (int t = 0; t < size; ++t) acc[t] += y[r] * c[t];
       }
-      for (int t = 0; t < size; ++t) tmp_[idx[t]] += acc[t];
+      for (int t = 0; t < size; ++t) out[idx[t]] += sign * acc[t];
     });
   }
+}
+
+// Weak duality: for any λ >= 0, min_v L(v, λ) = -½ (q+u)ᵀH⁻¹(q+u) + Σ λ_i c_i + constant
+// with u = Aᵀλ is a lower bound on the QP's optimum, whether or not the iterate converged.
+// The bound is also maximised along the ray t·λ (closed form): on an infeasible node λ
+// grows along a Farkas direction and that maximum diverges, which certifies infeasibility.
+double BandedQp::dual_value(const std::vector<double>& lambda) {
+  tmp_.assign(nc_, 0.0);
+  add_transpose(lambda.data(), 1.0, tmp_.data());
+  double c_lambda = 0.0;
+  const int m = static_cast<int>(rconst_.size());
+  for (int r = 0; r < m; ++r) c_lambda += lambda[r] * rconst_[r];
   std::vector<double>& z = rhs_;
   z.assign(tmp_.begin(), tmp_.end());
   back_solve(h_chol_, z.data());
@@ -346,6 +353,7 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
   av_.resize(m);
   rc_.resize(m);
   inv_s_.resize(m);
+  t_.resize(m);
   tmp_.resize(n);
   std::vector<double>& ds_aff = ds_aff_;
   std::vector<double>& dl_aff = dl_aff_;
@@ -488,21 +496,8 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     auto direction = [&](const std::vector<double>& rcomp, std::vector<double>& ds,
                          std::vector<double>& dl) {
       for (int i = 0; i < n; ++i) dv_[i] = -rd_[i];
-      for (int k = 0; k < runs; ++k) {
-        const int r0 = run_row_[k], r1 = run_row_[k + 1];
-        const int* idx = &cidx_[row_ptr_[r0]];
-        with_size(run_size_[k], [&](auto sz) {
-          const int size = sz;
-          double acc[LinearForm::kMaxTerms];
-          for (int a = 0; a < size; ++a) acc[a] = 0.0;
-          for (int r = r0; r < r1; ++r) {
-            const double* c = &rcoef_[row_ptr_[r]];
-            const double t = w_[r] * rp_[r] - rcomp[r] * inv_s_[r];
-            for (int a = 0; a < size; ++a) acc[a] += t * c[a];
-          }
-          for (int a = 0; a < size; ++a) dv_[idx[a]] -= acc[a];
-        });
-      }
+      for (int r = 0; r < m; ++r) t_[r] = w_[r] * rp_[r] - rcomp[r] * inv_s_[r];
+      add_transpose(t_.data(), -1.0, dv_.data());
       back_solve(kkt_, dv_.data());
       for (int k = 0; k < runs; ++k) {
         const int r0 = run_row_[k], r1 = run_row_[k + 1];

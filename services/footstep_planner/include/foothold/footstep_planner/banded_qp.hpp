@@ -86,6 +86,7 @@ class BandedQp {
   bool factor(std::vector<double>& m);                       // in place, L Lᵀ (envelope)
   void back_solve(const std::vector<double>& l, double* x);  // x <- (L Lᵀ)⁻¹ x (compact)
   double dual_value(const std::vector<double>& lambda);
+  void add_transpose(const double* y, double sign, double* out) const;  // out += sign · Aᵀ y
   double row_eval(int r, const double* v) const {          // a_r·v + constant, compact v
     double sum = rconst_[r];
     for (int t = row_ptr_[r]; t < row_ptr_[r + 1]; ++t) sum += rcoef_[t] * v[cidx_[t]];
@@ -124,7 +125,7 @@ class BandedQp {
 
   // workspace, reused between solves (compact sizes)
   std::vector<double> v_, vc_, s_, lam_, kkt_, rhs_, dv_, ds_, dl_, rp_, rd_, w_, tmp_;
-  std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_, lam_full_;
+  std::vector<double> ds_aff_, dl_aff_, av_, rc_, inv_s_, lam_full_, t_;
   double objective_ = 0.0;
   double lower_bound_ = 0.0;
   int iterations_ = 0;
