@@ -76,6 +76,14 @@ TEST(WalkRequests, LastRequestIsProvenWithinANodeBudget) { expect_proven_within(
 // about 1 350 now.
 TEST(WalkRequests, GoalOffTheStanceCentreIsProvenWithinANodeBudget) { expect_proven_within("request_20", 1800); }
 
+// Two requests of a 0.8 s-step LIDAR walk over the DRC course (session 10), both typical
+// of that walk: the service's 150 ms deadline ended half its re-plans `feasible` (gap 12 %
+// and 26 % here) with a plan that was already the optimum. Goal on no walkable region
+// (carrot past the mapped ground): 5 261 nodes; the right goal foot beside a region's edge:
+// 9 259 nodes. The budgets leave a third for the search to take other paths.
+TEST(WalkRequests, FastDrcCarrotOnNoRegionIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_15", 7000); }
+TEST(WalkRequests, FastDrcGoalFootBesideAnEdgeIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_25", 12500); }
+
 // Each step budget's plans include the smaller budgets' plans, so the optimum can only fall
 // as the budget grows; each budget prunes with bounds of its own, so this also checks that
 // they agree (Bonmin cannot prove these 13-30 region requests within a minute; the same
