@@ -614,6 +614,28 @@ class Search {
             if (a.sector == kUnassigned) break;
           }
         }
+        // A region chosen ahead of its sector: each child's sole corners satisfy the rows
+        // below with its chord for (c, s) and the chord-error margin, so they hold with the
+        // relaxed (c, s) too (kept near the unit circle by the chord edges and angle cuts).
+        // They bound how near an edge the sole can stand where the centre clearance above
+        // alone let it stand half a width from every edge (ninth pass: the live request
+        // fast_drc_15 5 261 -> 3 577 nodes to prove, fast_drc_25 9 259 -> 7 717, request_26
+        // 458 -> 35; bench nodes -2 % with the lens, -4 % with the rounded reach).
+        if (a.sector == kUnassigned) {
+          for (size_t ed = 0; ed < r.normals_xy.size(); ++ed) {
+            const Eigen::Vector2d& nv = r.normals_xy[ed];
+            for (int ki = 0; ki < 4; ++ki) {
+              const Eigen::Vector2d& k = corner_[ki];
+              LinearForm f;
+              axpy(f, nv.x(), sp, j, kX);
+              axpy(f, nv.y(), sp, j, kY);
+              axpy(f, nv.x() * k.x() + nv.y() * k.y(), sp, j, kC);
+              axpy(f, -nv.x() * k.y() + nv.y() * k.x(), sp, j, kS);
+              f.constant -= r.offsets[ed] - e_ * k.norm();
+              qp.add_constraint(f, row_tag(j, 3, 512 + static_cast<int>(4 * ed) + ki));
+            }
+          }
+        }
       } else {
         const Candidates& cand = candidates(sp, as, last, j - last);
         if (cand.count == 0) return false;
