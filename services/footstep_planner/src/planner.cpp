@@ -70,10 +70,15 @@ constexpr double kNodeStopGap = 1e-5;
 // up to 2.5x the nodes (stairs re-plans, the 7 x 4 stones).
 constexpr double kInnerBearingScale = 0.5;
 // A step with more candidate regions than this is branched on its region before its sector
-// (Search::children). Measured: with 1 or 2 the stairs' treads (2-3 candidates) took 14 %
-// fewer nodes but no less CPU time; with 3, 5 or 8 the stairs were unchanged and the tilted
-// blocks took 2 247, 2 564 and 3 019 nodes (3 425 without).
-constexpr int kRegionsFirst = 3;
+// (Search::children). Measured in the fifth pass: with 1 or 2 the stairs' treads (2-3
+// candidates) took 14 % fewer nodes but no less CPU time; with 3, 5 or 8 the stairs were
+// unchanged and the tilted blocks took 2 247, 2 564 and 3 019 nodes (3 425 without). Since
+// a region-only node's QP bounds its sole's corners (ninth pass) 1 pays: stairs up
+// 2 348 -> 1 663 nodes (lens) and 580 -> 439 (rounded), stairs down 2 889 -> 2 127 and
+// 534 -> 391, instructions on the stairs family -10 % / -12 %; tilted blocks, stones and
+// flat ground within 0.4 %, the peak pallet +1-2 %, the gap +5 %; the walk requests within
+// 2 % of their nodes.
+constexpr int kRegionsFirst = 1;
 constexpr double kFlatRegionM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
 const double kInf = std::numeric_limits<double>::infinity();
 
