@@ -1885,8 +1885,11 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     // open goes to phase 2's rounds on both threads. 10 + 3n instead of 30 + 6n (ninth
     // pass): bench nodes 14.3 k -> 13.2 k in all (stairs up 2 654 -> 2 511, 7 x 4 stones
     // 393 -> 346, tilted blocks 1 757 -> 1 526), the seven walk requests the same within
-    // 2.5 %, step_ups_and_downs 356 -> 651, simple_gaps 930 -> 442.
-    long budget = 10 + 3L * subs[i].n;
+    // 2.5 %, step_ups_and_downs 356 -> 651, simple_gaps 930 -> 442. Scanned again after the
+    // tighter yaw and sole rows and region-first on every choice: 5 + 2n, bench nodes
+    // 10.49 k -> 10.29 k (lens) and 4.84 k -> 4.59 k (rounded), walk requests the same
+    // (0, 2 + 2n, 5 + 1n within 0.5 % of it or worse on request_07; 20 + 3n, 10 + 6n worse).
+    long budget = 5 + 2L * subs[i].n;
     while (!stack.empty() && budget > 0 && !main.timed_out) {
       Node node = std::move(stack.back());
       stack.pop_back();
