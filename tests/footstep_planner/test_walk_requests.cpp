@@ -57,32 +57,36 @@ void expect_proven_within(const std::string& name, long node_budget) {
 
 // The carrot 0.2 m past the end of the ramp onto the peak pallet, in the gap its crease cut
 // leaves: the best plan stops at the ramp's end (3 steps, cost 94.30, proven by the code
-// before the goal bound in 17 357 nodes). Proven now in about 1 600.
-TEST(WalkRequests, GoalPastTheRampsEndIsProvenWithinANodeBudget) { expect_proven_within("request_07", 3000); }
+// before the goal bound in 17 357 nodes). Proven with it in about 1 600, since the ninth
+// pass's sole corners and region-first branching in about 1 000.
+TEST(WalkRequests, GoalPastTheRampsEndIsProvenWithinANodeBudget) { expect_proven_within("request_07", 1400); }
 
 // The carrot on the peak's ridge band (no region under the stance centre, one foot on each
 // half reachable): 6 steps, cost 95.01, proven before the goal bound in 6 310 nodes, with it
 // in 1 573; now, its many candidate regions branched on before their sectors, in about 1 050.
 TEST(WalkRequests, GoalOnThePeaksRidgeIsProvenWithinANodeBudget) { expect_proven_within("request_11", 1300); }
 
-// Before the ramp (goal on no region after the margins): 8 927 nodes before, about 580 now.
-TEST(WalkRequests, GoalBeforeTheRampIsProvenWithinANodeBudget) { expect_proven_within("request_03", 1200); }
+// Before the ramp (goal on no region after the margins): 8 927 nodes before, about 580, now
+// about 550.
+TEST(WalkRequests, GoalBeforeTheRampIsProvenWithinANodeBudget) { expect_proven_within("request_03", 800); }
 
 // The last request (goal reachable, optimum 0.888): its flat regions' height changes are
-// bounded over the sequences of regions the open steps can use: 794 nodes before, about 460.
-TEST(WalkRequests, LastRequestIsProvenWithinANodeBudget) { expect_proven_within("request_26", 620); }
+// bounded over the sequences of regions the open steps can use: 794 nodes before, about 460;
+// with the sole corners of steps whose sector is open (ninth pass) about 35.
+TEST(WalkRequests, LastRequestIsProvenWithinANodeBudget) { expect_proven_within("request_26", 120); }
 
 // A carrot on a region the stance cannot be centred on (optimum 20.66): 2 144 nodes before,
-// about 1 350 now.
-TEST(WalkRequests, GoalOffTheStanceCentreIsProvenWithinANodeBudget) { expect_proven_within("request_20", 1800); }
+// about 1 350, since the ninth pass about 680.
+TEST(WalkRequests, GoalOffTheStanceCentreIsProvenWithinANodeBudget) { expect_proven_within("request_20", 950); }
 
 // Two requests of a 0.8 s-step LIDAR walk over the DRC course (session 10), both typical
 // of that walk: the service's 150 ms deadline ended half its re-plans `feasible` (gap 12 %
 // and 26 % here) with a plan that was already the optimum. Goal on no walkable region
-// (carrot past the mapped ground): 5 261 nodes; the right goal foot beside a region's edge:
-// 9 259 nodes. The budgets leave a third for the search to take other paths.
-TEST(WalkRequests, FastDrcCarrotOnNoRegionIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_15", 7000); }
-TEST(WalkRequests, FastDrcGoalFootBesideAnEdgeIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_25", 12500); }
+// (carrot past the mapped ground): 5 261 nodes, 3 595 with the sole corners of steps whose
+// sector is open; the right goal foot beside a region's edge: 9 259, then 7 717. The budgets
+// leave about a third for the search to take other paths.
+TEST(WalkRequests, FastDrcCarrotOnNoRegionIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_15", 4800); }
+TEST(WalkRequests, FastDrcGoalFootBesideAnEdgeIsProvenWithinANodeBudget) { expect_proven_within("fast_drc_25", 10000); }
 
 // Each step budget's plans include the smaller budgets' plans, so the optimum can only fall
 // as the budget grows; each budget prunes with bounds of its own, so this also checks that
