@@ -665,9 +665,9 @@ class Search {
         // u(mid_k)·(c, s) <= cos(w/2). Tighter than tangents of the arc (<= 1) and fewer
         // rows (ninth pass: bench nodes 13.2 k -> 12.8 k with the cuts below, stairs up
         // 2 511 -> 2 348; stairs instructions -7 %). Wider spans keep tangents.
-        const double lo = sector_lo(sector_of(intervals_[j].first)), hi = sector_hi(sector_of(intervals_[j].second));
-        const double width = hi - lo;
         const int k0 = sector_of(intervals_[j].first), k1 = sector_of(intervals_[j].second);
+        const double lo = sector_lo(k0), hi = sector_hi(k1);
+        const double width = hi - lo;
         if (k1 - k0 + 1 <= 8 && (k1 - k0 + 1) * w_ < 2 * M_PI - 1e-9) {
           for (int k = k0; k <= k1; ++k) {
             const Eigen::Vector2d u = sector_mid(k);
