@@ -101,8 +101,13 @@ int main(int argc, char** argv) {
       const Problem next = after_first_step(n.problem, f.plan);
       const Figures warm = measure(next, params, repeats, &f.plan.steps);
       const Figures cold = measure(next, params, repeats);
+      // While walking the executor names the foot the next plan starts with: the other one.
+      Problem named = next;
+      named.first_foot = other(f.plan.steps.front().foot);
+      const Figures lead = measure(named, params, repeats, &f.plan.steps);
       print("  re-plan after 1 step, warm", n.problem.regions.size(), warm);
       print("  re-plan after 1 step, cold", n.problem.regions.size(), cold);
+      print("  re-plan, warm, lead foot named", n.problem.regions.size(), lead);
     }
   }
   std::printf("\n%-34s %4s %-10s %3s %10s %8s %7s %5s %4s %9s %9s %9s %6s\n", "IHMC set (max 40 steps, 2 s)", "regs", "status",

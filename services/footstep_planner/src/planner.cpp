@@ -1546,6 +1546,8 @@ struct Diver {
 // Measured on the bench's stairs, blocks and 7 x 4 stones with 1, 4, 8, 16, 32 and 64: the
 // same node counts within 0.4 % (blocks 1 439-1 445).
 constexpr size_t kRoundNodes = 16;
+// Roots per round of phase 1 when there are helper threads (search_window).
+constexpr size_t kFirstRound = 2;
 
 // Dives of the parallel rounds of search_window: on the calling thread (with the window's
 // Search) and on threads − 1 helper threads, each with its own copy of the Search (whose
@@ -1554,13 +1556,12 @@ constexpr size_t kRoundNodes = 16;
 // outcome is a function of its node and the round alone, so when a helper is slow (on a
 // loaded machine it may wait a scheduler slice mid-dive) the calling thread dives from the
 // same node itself and whichever finishes first delivers; the other stops at its next node
-// and its work is not counted. Helpers start with the first round of at least `start_at`
-// nodes: a small search ends before a thread would have paid for its start.
+// and its work is not counted. Helpers start with the first round that holds at least its
+// `start_at` nodes: a small search ends before a thread would have paid for its start.
 class DiverPool {
  public:
   using DiveFn = std::function<void(Diver&, Node)>;  // dives, siblings into d.out.siblings
-  DiverPool(Search& search, int threads, size_t start_at, DiveFn dive)
-      : search_(search), threads_(std::max(1, threads)), start_at_(std::max<size_t>(2, start_at)), dive_(std::move(dive)) {
+  DiverPool(Search& search, int threads, DiveFn dive) : search_(search), threads_(std::max(1, threads)), dive_(std::move(dive)) {
     divers_.push_back(std::make_unique<Diver>(search));
   }
   DiverPool(const DiverPool&) = delete;
@@ -1576,7 +1577,8 @@ class DiverPool {
 
   /// Dives from every node, pruning against `incumbent` (and what each dive finds), with
   /// the last two regions chosen first when `final_first`; outcome i is node i's.
-  void run(std::vector<Node> nodes, double incumbent, bool reaches, bool final_first, std::vector<DiveOutcome>* outcomes) {
+  void run(std::vector<Node> nodes, size_t start_at, double incumbent, bool reaches, bool final_first,
+           std::vector<DiveOutcome>* outcomes) {
     auto round = std::make_shared<Round>();
     const size_t count = nodes.size();
     round->nodes = std::move(nodes);
@@ -1586,7 +1588,7 @@ class DiverPool {
     round->outcomes = outcomes;
     round->state.reset(new std::atomic<int>[count]);
     for (size_t i = 0; i < count; ++i) round->state[i] = 0;
-    if (count >= start_at_ && threads_running_.empty())
+    if (count >= std::max<size_t>(2, start_at) && threads_running_.empty())
       for (int t = 1; t < threads_; ++t) launch();
     if (!threads_running_.empty()) {
       {
@@ -1681,7 +1683,6 @@ class DiverPool {
 
   Search& search_;
   const int threads_;
-  const size_t start_at_;
   DiveFn dive_;
   std::vector<std::unique_ptr<Search>> searches_;
   std::vector<std::unique_ptr<Diver>> divers_;
@@ -1868,37 +1869,99 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     }
   };
 
+  // Phase 1 from one root: depth-first with a node budget, ending early once a plan that
+  // reaches the goal is found; what it leaves open goes to `left_open`. Budget 10 + 3n
+  // instead of 30 + 6n (ninth pass): bench nodes 14.3 k -> 13.2 k in all (stairs up
+  // 2 654 -> 2 511, 7 x 4 stones 393 -> 346, tilted blocks 1 757 -> 1 526), the seven walk
+  // requests the same within 2.5 %, step_ups_and_downs 356 -> 651, simple_gaps 930 -> 442.
+  // Scanned again after the tighter yaw and sole rows and region-first on every choice:
+  // 5 + 2n, bench nodes 10.49 k -> 10.29 k (lens) and 4.84 k -> 4.59 k (rounded), walk
+  // requests the same (0, 2 + 2n, 5 + 1n within 0.5 % of it or worse on request_07;
+  // 20 + 3n, 10 + 6n worse).
+  auto first_dives = [&](Diver& d, Node root, std::vector<Node>& left_open) {
+    std::vector<Node> stack{std::move(root)};
+    long budget = 5 + 2L * subs[stack.front().problem].n;
+    while (!stack.empty() && budget > 0 && !d.timed_out) {
+      Node node = std::move(stack.back());
+      stack.pop_back();
+      if (node.lower_bound >= cutoff_of(d.incumbent)) continue;
+      const bool reached_before = d.reaches;
+      budget -= dive(d, std::move(node), stack, false);
+      if (d.reaches && !reached_before) break;
+    }
+    for (Node& rest : stack) left_open.push_back(std::move(rest));
+  };
+
   std::vector<int> order;
   for (size_t i = 0; i < subs.size(); ++i)
     if (std::isfinite(subs[i].root_bound)) order.push_back(static_cast<int>(i));
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
   std::vector<Node> open;
+  // With helper threads both phases dive in rounds (see the round loop below): phase 1 from
+  // kFirstRound roots at a time, phase 2 from the kRoundNodes best open nodes.
+  std::unique_ptr<DiverPool> pool;
+  bool phase_one = true;
+  std::vector<DiveOutcome> outcomes(kRoundNodes);
+  long order_next = 0;
+  if (params.threads > 1)
+    pool = std::make_unique<DiverPool>(search, params.threads, [&](Diver& d, Node node) {
+      if (phase_one) first_dives(d, std::move(node), d.out.siblings);
+      else dive(d, std::move(node), d.out.siblings, false);
+    });
+  // A round's outcomes in the nodes' order: a plan replaces the incumbent only if strictly
+  // cheaper; open nodes join `open` (in phase 2 its heap, numbered in the order they came).
+  auto merge = [&](size_t count) {
+    for (size_t i = 0; i < count; ++i) {
+      DiveOutcome& o = outcomes[i];
+      if (o.found && o.cost < main.incumbent) {
+        main.incumbent = o.cost;
+        main.reaches = o.reaches;
+        main.best = std::move(o.steps);
+      }
+      main.nodes += o.nodes;
+      main.iterations += o.iterations;
+      main.failures += o.failures;
+      main.open_bound = std::min(main.open_bound, o.open_bound);
+      main.timed_out = main.timed_out || o.timed_out;
+      if (o.by_helper) plan.helper_nodes += o.nodes;
+      for (Node& sibling : o.siblings) {
+        open.push_back(std::move(sibling));
+        if (!phase_one) {
+          open.back().order = order_next++;
+          std::push_heap(open.begin(), open.end(), worse);
+        }
+      }
+    }
+  };
+  // Roots in order of their bound; a root that cannot beat the incumbent, or that comes
+  // more than two after a plan reached the goal, goes to phase 2 as it is. Until there is
+  // an incumbent the calling thread searches one root at a time: the first root's dives
+  // usually find the plan that prunes the others (paired from the start, the bench's flat
+  // turn took 37 nodes instead of 27, the gap 255 instead of 173, walk request 26 65
+  // instead of 34, and none was faster). With an incumbent (a warm start, or one found)
+  // what is left is proving, which splits: kFirstRound roots per round, each starting from
+  // the incumbent as the round began, so the nodes are the same on any number of threads
+  // (a warm re-plan of the 7 x 4 stones with its lead foot named: 13.1 -> 10.7 ms p50).
   int tried_after_reaching = 0;
-  for (int i : order) {
-    Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound, {}};
-    if (main.timed_out || root.lower_bound >= cutoff() || (main.reaches && ++tried_after_reaching > 2)) {
-      open.push_back(std::move(root));
+  std::vector<Node> batch;
+  for (size_t next = 0; next < order.size();) {
+    batch.clear();
+    const size_t round_size = pool && std::isfinite(main.incumbent) ? kFirstRound : 1;
+    while (next < order.size() && batch.size() < round_size) {
+      const int i = order[next++];
+      Node root{i, std::vector<Assignment>(subs[i].n), subs[i].root_bound, {}};
+      if (main.timed_out || root.lower_bound >= cutoff() || (main.reaches && ++tried_after_reaching > 2)) open.push_back(std::move(root));
+      else batch.push_back(std::move(root));
+    }
+    if (batch.empty()) continue;
+    if (round_size == 1) {
+      first_dives(main, std::move(batch.front()), open);
       continue;
     }
-    std::vector<Node> stack{std::move(root)};
-    // Phase 1 runs on the calling thread alone, so its budget is kept small: what it leaves
-    // open goes to phase 2's rounds on both threads. 10 + 3n instead of 30 + 6n (ninth
-    // pass): bench nodes 14.3 k -> 13.2 k in all (stairs up 2 654 -> 2 511, 7 x 4 stones
-    // 393 -> 346, tilted blocks 1 757 -> 1 526), the seven walk requests the same within
-    // 2.5 %, step_ups_and_downs 356 -> 651, simple_gaps 930 -> 442. Scanned again after the
-    // tighter yaw and sole rows and region-first on every choice: 5 + 2n, bench nodes
-    // 10.49 k -> 10.29 k (lens) and 4.84 k -> 4.59 k (rounded), walk requests the same
-    // (0, 2 + 2n, 5 + 1n within 0.5 % of it or worse on request_07; 20 + 3n, 10 + 6n worse).
-    long budget = 5 + 2L * subs[i].n;
-    while (!stack.empty() && budget > 0 && !main.timed_out) {
-      Node node = std::move(stack.back());
-      stack.pop_back();
-      if (node.lower_bound >= cutoff()) continue;
-      const bool reached_before = main.reaches;
-      budget -= dive(main, std::move(node), stack, false);
-      if (main.reaches && !reached_before) break;
-    }
-    for (Node& rest : stack) open.push_back(std::move(rest));
+    const size_t count = batch.size();
+    pool->run(std::move(batch), kFirstRound, main.incumbent, main.reaches, prove && goal_on_region && main.reaches, &outcomes);
+    batch = std::vector<Node>();
+    merge(count);
   }
   // Without `prove` (a window towards a corridor waypoint) phase 1's plan is enough.
   if (!prove && std::isfinite(main.incumbent)) {
@@ -1934,11 +1997,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     // and node count are the same on every run and with any number of threads (only a
     // deadline cuts a search differently). The price: a plan found in a round prunes the
     // round's other dives only from the next round on.
-    DiverPool pool(search, params.threads, kRoundNodes,
-                   [&](Diver& d, Node node) { dive(d, std::move(node), d.out.siblings, false); });
-    std::vector<Node> batch;
-    std::vector<DiveOutcome> outcomes(kRoundNodes);
-    long order_next = 0;
+    phase_one = false;
     for (Node& node : open) node.order = order_next++;
     std::make_heap(open.begin(), open.end(), worse);
     while (!open.empty() && !main.timed_out) {
@@ -1950,27 +2009,9 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
       if (batch.empty()) break;
       const size_t count = batch.size();
-      pool.run(std::move(batch), main.incumbent, main.reaches, prove && goal_on_region && main.reaches, &outcomes);
+      pool->run(std::move(batch), kRoundNodes, main.incumbent, main.reaches, prove && goal_on_region && main.reaches, &outcomes);
       batch = std::vector<Node>();
-      for (size_t i = 0; i < count; ++i) {
-        DiveOutcome& o = outcomes[i];
-        if (o.found && o.cost < main.incumbent) {
-          main.incumbent = o.cost;
-          main.reaches = o.reaches;
-          main.best = std::move(o.steps);
-        }
-        main.nodes += o.nodes;
-        main.iterations += o.iterations;
-        main.failures += o.failures;
-        main.open_bound = std::min(main.open_bound, o.open_bound);
-        main.timed_out = main.timed_out || o.timed_out;
-        if (o.by_helper) plan.helper_nodes += o.nodes;
-        for (Node& sibling : o.siblings) {
-          sibling.order = order_next++;
-          open.push_back(std::move(sibling));
-          std::push_heap(open.begin(), open.end(), worse);
-        }
-      }
+      merge(count);
     }
   }
   for (const Node& rest : open) main.open_bound = std::min(main.open_bound, rest.lower_bound);
