@@ -523,6 +523,61 @@ TEST(Planner, TwoThreadsProveTheSameOptimaAsOneAndAlwaysTheSamePlan) {
   }
 }
 
+TEST(Planner, WarmReplansAreTheSameOnAnyNumberOfThreads) {
+  // A warm re-plan starts with an incumbent, so its root bounds and phase 1 run in rounds
+  // on the helper threads too (two roots per round): what each round does is a function of
+  // the incumbent as it began, so the plan and the node count must not depend on the
+  // threads, and the helpers must have done part of it.
+  struct Case {
+    const char* what;
+    Problem problem;
+  };
+  const Case cases[] = {{"7 x 4 stones", scenes::stepping_stones(7, 4, 0.3, 0.2, 0.34, 0.28, 0.05)},
+                        {"stairs up", scenes::stairs(4, 0.15, false)}};
+  for (const Case& c : cases) {
+    PlannerParams params = test_params();
+    params.timeout_s = 30.0;
+    const Plan first = plan_footsteps(c.problem, params);
+    ASSERT_TRUE(has_plan(first)) << c.what;
+    Problem next = c.problem;
+    const PlannedStep& s = first.steps.front();
+    (s.foot == Foot::kLeft ? next.start_left : next.start_right) = FootPose{s.p_W, s.rpy_rad.z()};
+    next.first_foot = other(s.foot);  // as the executor asks while walking
+    std::vector<Plan> plans;
+    for (int threads : {2, 3, 2}) {
+      params.threads = threads;
+      plans.push_back(plan_footsteps(next, params, &first.steps));
+      const Plan& plan = plans.back();
+      expect_reaches_goal(next, params, plan);
+      EXPECT_EQ(plan.status, PlanStatus::kOptimal) << c.what << ": " << plan.message;
+      EXPECT_EQ(plan.steps.front().foot, other(s.foot)) << c.what;
+      EXPECT_GT(plan.helper_nodes, 0) << c.what << ", " << threads << " threads";
+      EXPECT_EQ(plan.nodes, plans.front().nodes) << c.what << ", " << threads << " threads";
+      EXPECT_EQ(plan.cost, plans.front().cost) << c.what << ", " << threads << " threads";
+      ASSERT_EQ(plan.steps.size(), plans.front().steps.size()) << c.what;
+      for (size_t i = 0; i < plan.steps.size(); ++i) EXPECT_EQ(plan.steps[i].p_W, plans.front().steps[i].p_W) << c.what;
+    }
+    params.threads = 1;
+    const Plan one = plan_footsteps(next, params, &first.steps);
+    EXPECT_EQ(one.status, PlanStatus::kOptimal) << c.what;
+    EXPECT_NEAR(one.cost, plans.front().cost, params.relative_gap * one.cost) << c.what;
+  }
+}
+
+TEST(Planner, ADeadlineBeforeTheRootsAreBoundedIsNoProof) {
+  // With the deadline already past when the root bounds are taken, sub-problems are left
+  // unsearched: the answer must say so (timeout, or a plan that is only feasible), never
+  // "optimal" or "infeasible".
+  for (int threads : {1, 2}) {
+    PlannerParams params = test_params();
+    params.timeout_s = 1e-9;
+    params.threads = threads;
+    const Plan plan = plan_footsteps(scenes::stairs(4, 0.15, false), params);
+    EXPECT_NE(plan.status, PlanStatus::kOptimal) << threads << " threads: " << plan.message;
+    EXPECT_NE(plan.status, PlanStatus::kInfeasible) << threads << " threads: " << plan.message;
+  }
+}
+
 TEST(Planner, ThreadsComeFromTheConfigAndAreChecked) {
   EXPECT_EQ(PlannerParams().threads, 2);
   EXPECT_EQ(params_from_config(foothold::Config::parse("threads: 1\n", "planner.yaml")).threads, 1);

@@ -1517,6 +1517,7 @@ struct DiveOutcome {
   double open_bound = kInf;
   bool timed_out = false;
   bool by_helper = false;  // delivered by a helper thread
+  double root = kInf;      // a root round's bound (search_window)
 };
 
 // One searcher of a window: a Search (the window's own, or a copy for a helper thread), its
@@ -1533,6 +1534,7 @@ struct Diver {
   double open_bound = kInf;  // smallest lower bound of a node left unresolved
   bool timed_out = false;
   long nodes = 0, iterations = 0, failures = 0;
+  double root = kInf;  // the bound of the root solved last in a root round
   // In a parallel round: the dive's task state (2 once another diver delivered the same
   // dive: this one may stop) and where the dive's outcome goes.
   const std::atomic<int>* cancel = nullptr;
@@ -1548,6 +1550,8 @@ struct Diver {
 constexpr size_t kRoundNodes = 16;
 // Roots per round of phase 1 when there are helper threads (search_window).
 constexpr size_t kFirstRound = 2;
+// Root bounds are solved in one parallel round when there are at least this many.
+constexpr size_t kRootRound = 4;
 
 // Dives of the parallel rounds of search_window: on the calling thread (with the window's
 // Search) and on threads − 1 helper threads, each with its own copy of the Search (whose
@@ -1656,6 +1660,7 @@ class DiverPool {
     o.failures = d.failures;
     o.open_bound = d.open_bound;
     o.timed_out = d.timed_out;
+    o.root = d.root;
     o.by_helper = &d != divers_[0].get();
     if (round.state[i].exchange(2) == 2) return;  // delivered by another diver
     std::swap((*round.outcomes)[i], o);
@@ -1778,27 +1783,6 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     }
   }
 
-  // Root bounds: a sub-problem whose bound cannot beat the incumbent is never searched.
-  for (SubProblem& sp : subs) {
-    if (out_of_time()) break;
-    if (params.step_cost * sp.n >= cutoff()) {
-      sp.root_bound = kInf;
-      continue;
-    }
-    std::vector<Assignment> none(sp.n);
-    if (!search.build(sp, none, qp, cutoff())) {
-      sp.root_bound = kInf;
-      continue;
-    }
-    const QpResult res = qp.solve(cost_cap - search.constant());
-    ++main.nodes;
-    main.iterations += qp.iterations();
-    sp.root_bound = res == QpResult::kOptimal ? qp.objective() + search.constant() : qp.lower_bound() + search.constant();
-    sp.root_bound = std::max(sp.root_bound, search.goal_bound());
-    if (res == QpResult::kInfeasible || res == QpResult::kCutoff) sp.root_bound = kInf;
-    if (res == QpResult::kNotConverged) ++main.failures;
-  }
-
   // Ties in the bound go to the node opened first, so the order is a function of the nodes.
   auto worse = [](const Node& a, const Node& b) {
     return a.lower_bound > b.lower_bound || (a.lower_bound == b.lower_bound && a.order > b.order);
@@ -1869,6 +1853,25 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     }
   };
 
+  // A sub-problem's root bound (no step assigned), on diver d: +inf when the root cannot
+  // beat d's incumbent; -inf, with d timed out, when the deadline came first. Roots do not
+  // change the incumbent, so they may be solved in any order and on any thread.
+  auto root_bound = [&](Diver& d, const SubProblem& sp) {
+    if (out_of_time()) {
+      d.timed_out = true;
+      return -kInf;
+    }
+    std::vector<Assignment> none(sp.n);
+    if (!d.search.build(sp, none, d.qp, cutoff_of(d.incumbent))) return kInf;
+    const QpResult res = d.qp.solve(cost_cap - d.search.constant());
+    ++d.nodes;
+    d.iterations += d.qp.iterations();
+    if (res == QpResult::kNotConverged) ++d.failures;
+    if (res == QpResult::kInfeasible || res == QpResult::kCutoff) return kInf;
+    const double bound = res == QpResult::kOptimal ? d.qp.objective() : d.qp.lower_bound();
+    return std::max(bound + d.search.constant(), d.search.goal_bound());
+  };
+
   // Phase 1 from one root: depth-first with a node budget, ending early once a plan that
   // reaches the goal is found; what it leaves open goes to `left_open`. Budget 10 + 3n
   // instead of 30 + 6n (ninth pass): bench nodes 14.3 k -> 13.2 k in all (stairs up
@@ -1892,22 +1895,55 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     for (Node& rest : stack) left_open.push_back(std::move(rest));
   };
 
+  std::vector<Node> open;
+  // With helper threads both phases dive in rounds (see the round loop below): phase 1 from
+  // kFirstRound roots at a time, phase 2 from the kRoundNodes best open nodes.
+  // Before them, the root bounds: in one round when there are at least kRootRound roots.
+  enum class Stage { kRoots, kFirst, kBest } stage = Stage::kRoots;
+  std::unique_ptr<DiverPool> pool;
+  std::vector<DiveOutcome> outcomes(std::max(kRoundNodes, subs.size()));
+  long order_next = 0;
+  if (params.threads > 1)
+    pool = std::make_unique<DiverPool>(search, params.threads, [&](Diver& d, Node node) {
+      switch (stage) {
+        case Stage::kRoots: d.root = root_bound(d, subs[node.problem]); break;
+        case Stage::kFirst: first_dives(d, std::move(node), d.out.siblings); break;
+        case Stage::kBest: dive(d, std::move(node), d.out.siblings, false); break;
+      }
+    });
+
+  // Root bounds: a sub-problem whose bound cannot beat the incumbent is never searched. A
+  // root the deadline left unsolved is not searched either, and the window is timed out.
+  std::vector<Node> batch;
+  for (size_t i = 0; i < subs.size(); ++i) {
+    if (params.step_cost * subs[i].n >= cutoff()) subs[i].root_bound = kInf;
+    else batch.push_back(Node{static_cast<int>(i), {}, -kInf, {}});
+  }
+  if (pool && batch.size() >= kRootRound && !out_of_time()) {
+    const size_t count = batch.size();
+    std::vector<int> which;
+    for (const Node& r : batch) which.push_back(r.problem);
+    pool->run(std::move(batch), kRootRound, main.incumbent, main.reaches, false, &outcomes);
+    batch = std::vector<Node>();
+    for (size_t k = 0; k < count; ++k) {
+      const DiveOutcome& o = outcomes[k];
+      subs[which[k]].root_bound = o.root;
+      main.nodes += o.nodes;
+      main.iterations += o.iterations;
+      main.failures += o.failures;
+      main.timed_out = main.timed_out || o.timed_out;
+      if (o.by_helper) plan.helper_nodes += o.nodes;
+    }
+  } else {
+    for (const Node& r : batch) {
+      subs[r.problem].root_bound = root_bound(main, subs[r.problem]);
+      if (main.timed_out) break;
+    }
+  }
   std::vector<int> order;
   for (size_t i = 0; i < subs.size(); ++i)
     if (std::isfinite(subs[i].root_bound)) order.push_back(static_cast<int>(i));
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
-  std::vector<Node> open;
-  // With helper threads both phases dive in rounds (see the round loop below): phase 1 from
-  // kFirstRound roots at a time, phase 2 from the kRoundNodes best open nodes.
-  std::unique_ptr<DiverPool> pool;
-  bool phase_one = true;
-  std::vector<DiveOutcome> outcomes(kRoundNodes);
-  long order_next = 0;
-  if (params.threads > 1)
-    pool = std::make_unique<DiverPool>(search, params.threads, [&](Diver& d, Node node) {
-      if (phase_one) first_dives(d, std::move(node), d.out.siblings);
-      else dive(d, std::move(node), d.out.siblings, false);
-    });
   // A round's outcomes in the nodes' order: a plan replaces the incumbent only if strictly
   // cheaper; open nodes join `open` (in phase 2 its heap, numbered in the order they came).
   auto merge = [&](size_t count) {
@@ -1926,7 +1962,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       if (o.by_helper) plan.helper_nodes += o.nodes;
       for (Node& sibling : o.siblings) {
         open.push_back(std::move(sibling));
-        if (!phase_one) {
+        if (stage == Stage::kBest) {
           open.back().order = order_next++;
           std::push_heap(open.begin(), open.end(), worse);
         }
@@ -1943,7 +1979,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
   // the incumbent as the round began, so the nodes are the same on any number of threads
   // (a warm re-plan of the 7 x 4 stones with its lead foot named: 13.1 -> 10.7 ms p50).
   int tried_after_reaching = 0;
-  std::vector<Node> batch;
+  stage = Stage::kFirst;
   for (size_t next = 0; next < order.size();) {
     batch.clear();
     const size_t round_size = pool && std::isfinite(main.incumbent) ? kFirstRound : 1;
@@ -1997,7 +2033,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
     // and node count are the same on every run and with any number of threads (only a
     // deadline cuts a search differently). The price: a plan found in a round prunes the
     // round's other dives only from the next round on.
-    phase_one = false;
+    stage = Stage::kBest;
     for (Node& node : open) node.order = order_next++;
     std::make_heap(open.begin(), open.end(), worse);
     while (!open.empty() && !main.timed_out) {
