@@ -541,10 +541,16 @@ QpResult BandedQp::solve(double cutoff, double stop_gap) {
     // the pruned nodes end after 5.9 iterations, against 8.5 with the bound at the iterate
     // from the third iteration on (the code before); the affine predictor's multipliers
     // prune later (8.3 per node QP), both together no sooner than the full step alone.
-    lam_full_.resize(m);
-    for (int r = 0; r < m; ++r) lam_full_[r] = std::max(0.0, lam_[r] + dl_[r]);
-    lower_bound_ = std::max(lower_bound_, dual_value(lam_full_));
-    if (lower_bound_ >= huge) return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
+    // Not on the first iteration: its multipliers are the start's, and 0.4 % of the bench's
+    // pruned node QPs ended there (a histogram over the rounded bench: 207 of 46 k), so the
+    // back-solve it costs on every QP was not worth it (stairs up and its re-plans: the same
+    // nodes, 2.70 G -> 2.67 G instructions).
+    if (it > 0) {
+      lam_full_.resize(m);
+      for (int r = 0; r < m; ++r) lam_full_[r] = std::max(0.0, lam_[r] + dl_[r]);
+      lower_bound_ = std::max(lower_bound_, dual_value(lam_full_));
+      if (lower_bound_ >= huge) return expand(std::isfinite(cutoff) ? QpResult::kCutoff : QpResult::kInfeasible);
+    }
     const double alpha = std::min(1.0, 0.99 * max_step(ds_, dl_));
     for (int i = 0; i < n; ++i) v[i] += alpha * dv_[i];
     for (int r = 0; r < m; ++r) {
