@@ -79,7 +79,10 @@ constexpr double kInnerBearingScale = 0.5;
 // flat ground within 0.4 %, the peak pallet +1-2 %, the gap +5 %; the walk requests within
 // 2 % of their nodes.
 constexpr int kRegionsFirst = 1;
-constexpr double kFlatRegionM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
+constexpr double kFlatRegionM = 0.01;
+// How much wider than its centre box a chosen region's step is taken when reach rows are
+// tested for redundancy (Search::build).
+constexpr double kBoxMarginM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
 const double kInf = std::numeric_limits<double>::infinity();
 
 struct Assignment {
@@ -485,10 +488,55 @@ class Search {
     if (goal_bound_ >= prune_at) return false;
     constant_ += height_split_;
 
+    // The xy box a step's centre is held in by its own rows: an open step's candidate box,
+    // a chosen region's centre box (1 cm wider: with a sector's chord the corner rows imply
+    // it only to within the chord error), the staying start foot's point. False when the
+    // step has no candidate (build fails at that step anyway).
+    auto step_box = [&](int k, Eigen::Vector2d* lo, Eigen::Vector2d* hi) {
+      if (k == 0) {
+        const Fixed& f = fixed_pose(sp, 0);
+        *lo = *hi = Eigen::Vector2d(f.v[kX], f.v[kY]);
+        return true;
+      }
+      const Assignment& ak = as[k - 1];
+      if (ak.region >= 0) {
+        const Eigen::Vector2d margin(kBoxMarginM, kBoxMarginM);
+        *lo = regions_[ak.region].lo_xy - margin;
+        *hi = regions_[ak.region].hi_xy + margin;
+        return true;
+      }
+      const Candidates& c = candidates(sp, as, from_[k], k - from_[k]);
+      *lo = c.lo;
+      *hi = c.hi;
+      return c.count > 0;
+    };
     for (int j = 1; j <= n; ++j) {
       const Foot foot = foot_of(sp, j);
       const double sigma = side_sign(foot);
       const double e_prev = j == 1 ? 0.0 : e_;
+      // A reach row n·(p_j − p_{j−1}) + (terms in the previous foot's (c, s)) <= h that
+      // cannot bind anywhere in the two steps' boxes is implied by their rows and left out:
+      // the feasible set, hence the node's bound, stays the same (stones between two chosen
+      // stones: the rows facing backwards and inwards).
+      Eigen::Vector2d box_lo, box_hi, prev_lo, prev_hi;
+      const bool boxed = step_box(j, &box_lo, &box_hi) && step_box(j - 1, &prev_lo, &prev_hi);
+      auto reach_max = [&](double ux, double uy) {  // max of u·(p_j − p_{j−1}) over the boxes
+        return (ux >= 0 ? ux * box_hi.x() - ux * prev_lo.x() : ux * box_lo.x() - ux * prev_hi.x()) +
+               (uy >= 0 ? uy * box_hi.y() - uy * prev_lo.y() : uy * box_lo.y() - uy * prev_hi.y());
+      };
+      // The previous foot's (c, s) at the ends of its yaw interval (exact for the start foot,
+      // on its sector's chord otherwise): a row's (c, s) terms are largest at one of them.
+      Eigen::Vector2d prev_cs[2];
+      if (j == 1) {
+        const Fixed& f = fixed_pose(sp, 0);
+        prev_cs[0] = prev_cs[1] = Eigen::Vector2d(f.v[kC], f.v[kS]);
+      } else if (as[j - 2].sector != kUnassigned) {
+        const int k = as[j - 2].sector;
+        const Eigen::Vector2d cs_lo = sector_end(k), cs_hi = sector_end(k + 1);
+        const Eigen::Vector2d g = (cs_hi - cs_lo) / w_;
+        prev_cs[0] = cs_lo + g * (intervals_[j - 1].first - sector_lo(k));
+        prev_cs[1] = cs_lo + g * (intervals_[j - 1].second - sector_lo(k));
+      }
       // Reach: the discs, each an inscribed polygon about its (approximately)
       // rotated centre, shrunk by the chord error e·|o|. With the previous foot's rotation
       // a chord (or exact), only the sides facing the bearings the other discs leave can
@@ -518,6 +566,10 @@ class Search {
           const double phi = 2 * M_PI * m / sides;
           if (std::abs(wrap_pi(phi - b_mid)) > b_half) continue;
           const double nx = side_cs_[d][m].x(), ny = side_cs_[d][m].y();
+          const double kc = -(nx * o.x() + ny * o.y()), ks = -(-nx * o.y() + ny * o.x());
+          if (boxed && reach_max(nx, ny) + std::max(kc * prev_cs[0].x() + ks * prev_cs[0].y(), kc * prev_cs[1].x() + ks * prev_cs[1].y()) <
+                           rho - 1e-9)
+            continue;
           LinearForm f;
           axpy(f, nx, sp, j, kX);
           axpy(f, ny, sp, j, kY);
@@ -536,8 +588,9 @@ class Search {
           const double phi = 2 * M_PI * m / kPolygonSides;
           // Bearing of n in the previous foot's frame, mirrored for a right foot.
           const double h = sigma > 0 ? support_max(phi - hi, phi - lo) : support_max(lo - phi, hi - phi);
-          LinearForm f;
           const Eigen::Vector2d& u = polygon_cs_[m];
+          if (boxed && reach_max(u.x(), u.y()) < h - 1e-9) continue;
+          LinearForm f;
           axpy(f, u.x(), sp, j, kX);
           axpy(f, u.y(), sp, j, kY);
           axpy(f, -u.x(), sp, j - 1, kX);
