@@ -56,7 +56,11 @@ namespace {
 
 constexpr int kNv = 6;  // variables per step
 enum Quantity { kX = 0, kY, kZ, kYaw, kC, kS };
-constexpr int kPolygonSides = 16;
+// Directions of the reach support rows bounding a step after one whose sector is open.
+// 8 instead of 16 (tenth pass; the sixth had found no CPU gained, before the compact node
+// QP): bench nodes +0.9 % (rounded) / +1.8 % (lens), the walk requests within 1 %,
+// instructions -7 % on the 7 x 4 stones and the stairs (callgrind, rounded, 100 s).
+constexpr int kPolygonSides = 8;
 constexpr int kUnassigned = INT_MIN;
 constexpr int kFinalFirstRegions = 24;
 constexpr double kGoalYawPiece = 0.1;  // rad, see Search::region_goal_least
