@@ -603,16 +603,33 @@ class Search {
           qp.add_constraint(f, row_tag(j, 1, m));
         }
       }
-      // Height change and yaw change limits.
+      // Height change and yaw change limits. A height limit that the two steps' height
+      // ranges already keep (a chosen region's range over its polygon, an open step's
+      // candidate range, the start foot's height) is implied and left out, as are the
+      // reach rows above.
       {
+        double zlo[2], zhi[2];  // step j, step j - 1
+        for (int t = 0; t < 2; ++t) {
+          const int k = j - t;
+          if (k == 0) {
+            zlo[t] = zhi[t] = fixed_pose(sp, 0).v[kZ];
+          } else if (as[k - 1].region >= 0) {
+            zlo[t] = regions_[as[k - 1].region].z_min;
+            zhi[t] = regions_[as[k - 1].region].z_max;
+          } else {
+            const Candidates& c = candidates(sp, as, from_[k], k - from_[k]);
+            zlo[t] = c.count > 0 ? c.zlo : -kInf;
+            zhi[t] = c.count > 0 ? c.zhi : kInf;
+          }
+        }
         LinearForm up;
         axpy(up, 1, sp, j, kZ);
         axpy(up, -1, sp, j - 1, kZ);
         LinearForm down = negated(up);
         up.constant -= params_.max_step_up_m;
         down.constant -= params_.max_step_down_m;
-        qp.add_constraint(up, row_tag(j, 2, 0));
-        qp.add_constraint(down, row_tag(j, 2, 1));
+        if (zhi[0] - zlo[1] > params_.max_step_up_m - 1e-9) qp.add_constraint(up, row_tag(j, 2, 0));
+        if (zhi[1] - zlo[0] > params_.max_step_down_m - 1e-9) qp.add_constraint(down, row_tag(j, 2, 1));
         double dmin, dmax;
         yaw_limits(foot, &dmin, &dmax);
         LinearForm dy;
