@@ -638,8 +638,12 @@ class Search {
         LinearForm dyn = negated(dy);
         dy.constant -= dmax;
         dyn.constant += dmin;
-        qp.add_constraint(dy, row_tag(j, 2, 2));
-        qp.add_constraint(dyn, row_tag(j, 2, 3));
+        // The yaw intervals are bounds of their own (rows below): a limit they keep is
+        // implied (the first step's, propagated from the start, always).
+        const double prev_lo = j == 1 ? fixed_pose(sp, 0).v[kYaw] : intervals_[j - 1].first;
+        const double prev_hi = j == 1 ? prev_lo : intervals_[j - 1].second;
+        if (intervals_[j].second - prev_lo > dmax + 1e-12) qp.add_constraint(dy, row_tag(j, 2, 2));
+        if (intervals_[j].first - prev_hi < dmin - 1e-12) qp.add_constraint(dyn, row_tag(j, 2, 3));
       }
       // Region.
       const Assignment& a = as[j - 1];
