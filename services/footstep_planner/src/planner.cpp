@@ -83,10 +83,10 @@ constexpr double kInnerBearingScale = 0.5;
 // flat ground within 0.4 %, the peak pallet +1-2 %, the gap +5 %; the walk requests within
 // 2 % of their nodes.
 constexpr int kRegionsFirst = 1;
-constexpr double kFlatRegionM = 0.01;
+constexpr double kFlatRegionM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
 // How much wider than its centre box a chosen region's step is taken when reach rows are
 // tested for redundancy (Search::build).
-constexpr double kBoxMarginM = 0.01;  // height range of a "flat" region, see Search::region_sequence_bound
+constexpr double kBoxMarginM = 0.01;
 const double kInf = std::numeric_limits<double>::infinity();
 
 struct Assignment {
@@ -1990,40 +1990,9 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
     });
 
-  // Root bounds: a sub-problem whose bound cannot beat the incumbent is never searched. A
-  // root the deadline left unsolved is not searched either, and the window is timed out.
-  std::vector<Node> batch;
-  for (size_t i = 0; i < subs.size(); ++i) {
-    if (params.step_cost * subs[i].n >= cutoff()) subs[i].root_bound = kInf;
-    else batch.push_back(Node{static_cast<int>(i), {}, -kInf, {}});
-  }
-  if (pool && batch.size() >= kRootRound && !out_of_time()) {
-    const size_t count = batch.size();
-    std::vector<int> which;
-    for (const Node& r : batch) which.push_back(r.problem);
-    pool->run(std::move(batch), kRootRound, main.incumbent, main.reaches, false, &outcomes);
-    batch = std::vector<Node>();
-    for (size_t k = 0; k < count; ++k) {
-      const DiveOutcome& o = outcomes[k];
-      subs[which[k]].root_bound = o.root;
-      main.nodes += o.nodes;
-      main.iterations += o.iterations;
-      main.failures += o.failures;
-      main.timed_out = main.timed_out || o.timed_out;
-      if (o.by_helper) plan.helper_nodes += o.nodes;
-    }
-  } else {
-    for (const Node& r : batch) {
-      subs[r.problem].root_bound = root_bound(main, subs[r.problem]);
-      if (main.timed_out) break;
-    }
-  }
-  std::vector<int> order;
-  for (size_t i = 0; i < subs.size(); ++i)
-    if (std::isfinite(subs[i].root_bound)) order.push_back(static_cast<int>(i));
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
   // A round's outcomes in the nodes' order: a plan replaces the incumbent only if strictly
   // cheaper; open nodes join `open` (in phase 2 its heap, numbered in the order they came).
+  // A root round finds no plan and leaves nothing open: only its counts are merged.
   auto merge = [&](size_t count) {
     for (size_t i = 0; i < count; ++i) {
       DiveOutcome& o = outcomes[i];
@@ -2047,6 +2016,31 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
       }
     }
   };
+  // Root bounds: a sub-problem whose bound cannot beat the incumbent is never searched. A
+  // root the deadline left unsolved is not searched either, and the window is timed out.
+  std::vector<Node> batch;
+  for (size_t i = 0; i < subs.size(); ++i) {
+    if (params.step_cost * subs[i].n >= cutoff()) subs[i].root_bound = kInf;
+    else batch.push_back(Node{static_cast<int>(i), {}, -kInf, {}});
+  }
+  if (pool && batch.size() >= kRootRound && !out_of_time()) {
+    const size_t count = batch.size();
+    std::vector<int> which;
+    for (const Node& r : batch) which.push_back(r.problem);
+    pool->run(std::move(batch), kRootRound, main.incumbent, main.reaches, false, &outcomes);
+    batch = std::vector<Node>();
+    for (size_t k = 0; k < count; ++k) subs[which[k]].root_bound = outcomes[k].root;
+    merge(count);
+  } else {
+    for (const Node& r : batch) {
+      subs[r.problem].root_bound = root_bound(main, subs[r.problem]);
+      if (main.timed_out) break;
+    }
+  }
+  std::vector<int> order;
+  for (size_t i = 0; i < subs.size(); ++i)
+    if (std::isfinite(subs[i].root_bound)) order.push_back(static_cast<int>(i));
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return subs[a].root_bound < subs[b].root_bound; });
   // Roots in order of their bound; a root that cannot beat the incumbent, or that comes
   // more than two after a plan reached the goal, goes to phase 2 as it is. Until there is
   // an incumbent the calling thread searches one root at a time: the first root's dives
@@ -2055,7 +2049,7 @@ WindowResult search_window(const Problem& problem, const PlannerParams& params, 
   // instead of 34, and none was faster). With an incumbent (a warm start, or one found)
   // what is left is proving, which splits: kFirstRound roots per round, each starting from
   // the incumbent as the round began, so the nodes are the same on any number of threads
-  // (a warm re-plan of the 7 x 4 stones with its lead foot named: 13.1 -> 10.7 ms p50).
+  // (a warm re-plan of the 7 x 4 stones with its lead foot named: 13.1 -> 10.5 ms p50).
   int tried_after_reaching = 0;
   stage = Stage::kFirst;
   for (size_t next = 0; next < order.size();) {
